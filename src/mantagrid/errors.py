@@ -1,0 +1,70 @@
+"""The one exception tree of mantagrid.
+
+Every error raised on purpose by the package is a :class:`MantagridError`; its message says
+what was wrong and what is allowed, so the command line can print it as one line.
+"""
+
+from __future__ import annotations
+
+
+class MantagridError(Exception):
+    """Base class of every error mantagrid raises on purpose."""
+
+
+class ConfigError(MantagridError, ValueError):
+    """A configuration value or a command-line argument is malformed or out of range."""
+
+
+class GridSpecError(ConfigError):
+    """A grid description (for instance ``--grid 2x2``) is malformed or out of range."""
+
+
+class LayoutError(MantagridError, ValueError):
+    """A layout query named a module or actuator that does not exist, or an invalid pair."""
+
+
+class PointOutsideError(LayoutError):
+    """A point lies outside the platform's workspace."""
+
+
+class UnknownObjectError(ConfigError):
+    """An object name is not in the catalogue."""
+
+
+class ObjectSpecError(ConfigError):
+    """A custom object specification is malformed."""
+
+
+class MissingExtraError(MantagridError, ImportError):
+    """An optional dependency is not installed; the message names the install command."""
+
+
+class PlatformError(MantagridError):
+    """A backend could not do what was asked (bad scene, used after close, ...)."""
+
+
+class SceneError(PlatformError, ValueError):
+    """A scene cannot be set up: object outside the platform, overlapping objects, ..."""
+
+
+class SimulationError(PlatformError):
+    """The simulation reached a state it cannot continue from (non-finite values)."""
+
+
+class RunFolderError(MantagridError):
+    """A run folder cannot be written or read."""
+
+
+def require_extra(module: str, extra: str) -> None:
+    """Raise :class:`MissingExtraError` naming the install command if ``module`` is missing."""
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        raise MissingExtraError(
+            f"the '{module}' package is needed here but is not installed; "
+            f"install it with: pip install 'mantagrid[{extra}]'"
+        )
+
+
+class PlatformContractError(MantagridError, AssertionError):
+    """A backend breaks the Platform contract (raised by ``mantagrid.platform.checks``)."""

@@ -1,0 +1,326 @@
+"""The Platform contract: the one seam between controllers and backends.
+
+A controller sees every backend (MuJoCo fabric simulation, mock, real hardware) the same way:
+
+- :meth:`Platform.reset` sets up a :class:`Scene` (objects and where they start) with a level
+  surface and returns the first :class:`Observation`;
+- :meth:`Platform.apply` takes one actuator height command per actuator (metres relative to
+  the rest height, positive up), clamps it to the stroke, holds it for one control period
+  (default 0.1 s; the simulation does its 1 kHz substeps inside) and returns the observation
+  at the end of that period. What was actually applied is returned in
+  :attr:`Observation.applied_commands` and reported as an event when it differs;
+- :meth:`Platform.close` releases the backend; a platform is also a context manager.
+
+Observations carry what a real platform can know: time, tracked object poses (each like a
+motion-capture frame: a validity flag and the timestamp of the frame it came from) and
+measured actuator heights, plus the events the backend detected during the period.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mantagrid.errors import PlatformError, SceneError
+from mantagrid.layout import Layout
+from mantagrid.objects import ObjectSpec
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_CONTROL_PERIOD_S = 0.1
+DEFAULT_STROKE_M = 0.2
+DEFAULT_REST_HEIGHT_M = 0.7
+
+
+@dataclass(frozen=True)
+class ActuatorLimits:
+    """Stroke of every actuator, relative to the rest height (metres, +z up)."""
+
+    lower_m: float = -DEFAULT_STROKE_M
+    upper_m: float = DEFAULT_STROKE_M
+    rest_height_m: float = DEFAULT_REST_HEIGHT_M
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lower_m) and math.isfinite(self.upper_m)):
+            raise PlatformError("actuator limits must be finite")
+        if not self.lower_m < 0.0 < self.upper_m:
+            raise PlatformError(
+                f"actuator limits must satisfy lower < 0 < upper, got "
+                f"[{self.lower_m}, {self.upper_m}] m"
+            )
+
+
+@dataclass(frozen=True)
+class PlacedObject:
+    """An object and where it starts (platform frame, metres, yaw about +z in radians)."""
+
+    spec: ObjectSpec
+    x: float
+    y: float
+    yaw_rad: float = 0.0
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What a platform is reset to: objects at their starting points on a level surface."""
+
+    objects: tuple[PlacedObject, ...] = ()
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        names = [obj.name for obj in self.objects]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise SceneError(
+                f"object names in a scene must be unique; repeated: {', '.join(duplicates)} "
+                "(rename one, for instance with mantagrid.objects.with_name)"
+            )
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(obj.name for obj in self.objects)
+
+    def validate_for(self, layout: Layout) -> None:
+        """Raise :class:`SceneError` if an object starts outside the workspace or overlaps."""
+        for obj in self.objects:
+            if not layout.contains(obj.x, obj.y):
+                raise SceneError(
+                    f"object {obj.name!r} starts at ({obj.x:g}, {obj.y:g}) m, outside the "
+                    f"{layout.grid} workspace (x in ±{layout.width_m / 2:g}, "
+                    f"y in ±{layout.height_m / 2:g})"
+                )
+        for i, a in enumerate(self.objects):
+            for b in self.objects[i + 1 :]:
+                gap = math.hypot(a.x - b.x, a.y - b.y)
+                if gap < a.spec.footprint_radius_m + b.spec.footprint_radius_m:
+                    raise SceneError(
+                        f"objects {a.name!r} and {b.name!r} overlap at their start points "
+                        f"({gap:.3f} m apart)"
+                    )
+
+
+@dataclass(frozen=True)
+class TrackedPose:
+    """One object's pose as a tracker reports it (platform frame)."""
+
+    name: str
+    position: FloatArray
+    """(x, y, z) in metres."""
+    quaternion: FloatArray
+    """(w, x, y, z), unit."""
+    valid: bool
+    """False when the tracker lost the object in this frame; the pose is then the last good one."""
+    timestamp_s: float
+    """Time of the frame the pose comes from (platform clock)."""
+
+    @property
+    def xy(self) -> tuple[float, float]:
+        return (float(self.position[0]), float(self.position[1]))
+
+
+@dataclass(frozen=True)
+class PlatformEvent:
+    """Something the backend detected: a clamp, an object lost, a tracking dropout, ..."""
+
+    time_s: float
+    kind: str
+    message: str
+    data: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"time_s": self.time_s, "kind": self.kind, "message": self.message, **self.data}
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a controller knows at the end of a control period."""
+
+    time_s: float
+    objects: Mapping[str, TrackedPose]
+    actuator_heights: FloatArray
+    """Measured heights relative to the rest height, one per actuator (metres)."""
+    applied_commands: FloatArray
+    """Commands in force after clamping, one per actuator (metres)."""
+    events: tuple[PlatformEvent, ...] = ()
+    """Events detected during the period that ended with this observation."""
+
+    def pose(self, name: str) -> TrackedPose:
+        try:
+            return self.objects[name]
+        except KeyError:
+            raise PlatformError(
+                f"no tracked object {name!r}; tracked: {', '.join(self.objects) or 'none'}"
+            ) from None
+
+
+class Platform(ABC):
+    """Base of every backend. Subclasses implement :meth:`_reset` and :meth:`_apply`."""
+
+    def __init__(
+        self,
+        layout: Layout,
+        limits: ActuatorLimits | None = None,
+        control_period_s: float = DEFAULT_CONTROL_PERIOD_S,
+    ) -> None:
+        if not (math.isfinite(control_period_s) and 0.001 <= control_period_s <= 10.0):
+            raise PlatformError(
+                f"control period {control_period_s!r} s out of range (0.001 to 10 s)"
+            )
+        self.layout = layout
+        self.limits = limits or ActuatorLimits()
+        self.control_period_s = control_period_s
+        self._closed = False
+        self._scene: Scene | None = None
+
+    # ------------------------------------------------------------------ public contract
+    @property
+    def n_actuators(self) -> int:
+        return self.layout.n_actuators
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def scene(self) -> Scene | None:
+        return self._scene
+
+    def reset(self, scene: Scene) -> Observation:
+        """Set up ``scene`` on a level surface and return the first observation."""
+        self._check_open()
+        scene.validate_for(self.layout)
+        observation = self._reset(scene)
+        self._scene = scene
+        return observation
+
+    def apply(self, commands: ArrayLike) -> Observation:
+        """Hold the (clamped) commands for one control period; return the observation."""
+        self._check_open()
+        if self._scene is None:
+            raise PlatformError("apply() before reset(): reset the platform to a scene first")
+        requested = self.check_commands(commands)
+        applied = np.clip(requested, self.limits.lower_m, self.limits.upper_m)
+        observation = self._apply(applied)
+        clamped = np.flatnonzero(applied != requested)
+        if clamped.size:
+            event = PlatformEvent(
+                time_s=observation.time_s,
+                kind="command_clamped",
+                message=f"{clamped.size} command(s) clamped to the stroke "
+                f"[{self.limits.lower_m:g}, {self.limits.upper_m:g}] m",
+                data={
+                    "actuators": clamped.tolist(),
+                    "requested_m": requested[clamped].tolist(),
+                    "applied_m": applied[clamped].tolist(),
+                },
+            )
+            observation = Observation(
+                time_s=observation.time_s,
+                objects=observation.objects,
+                actuator_heights=observation.actuator_heights,
+                applied_commands=observation.applied_commands,
+                events=(event, *observation.events),
+            )
+        return observation
+
+    def level(self) -> FloatArray:
+        """The all-zero command: every actuator at its rest height."""
+        return np.zeros(self.n_actuators)
+
+    def check_commands(self, commands: ArrayLike) -> FloatArray:
+        """Validate a command vector's shape and finiteness (before clamping)."""
+        try:
+            arr = np.asarray(commands, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise PlatformError("commands must be numbers, one per actuator") from None
+        if arr.shape != (self.n_actuators,):
+            raise PlatformError(
+                f"expected {self.n_actuators} commands (one per actuator of the "
+                f"{self.layout.grid} grid), got {arr.size}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise PlatformError("commands must be finite (got NaN or infinity)")
+        return arr
+
+    def close(self) -> None:
+        if not self._closed:
+            self._close()
+            self._closed = True
+
+    def __enter__(self) -> Platform:
+        self._check_open()
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def describe(self) -> dict[str, Any]:
+        """Backend settings for a run folder's resolved config."""
+        return {
+            "backend": type(self).__name__,
+            "grid": self.layout.grid,
+            "pitch_m": self.layout.pitch_m,
+            "control_period_s": self.control_period_s,
+            "limits": {
+                "lower_m": self.limits.lower_m,
+                "upper_m": self.limits.upper_m,
+                "rest_height_m": self.limits.rest_height_m,
+            },
+        }
+
+    # ------------------------------------------------------------------ for subclasses
+    def _check_open(self) -> None:
+        if self._closed:
+            raise PlatformError(f"{type(self).__name__} is closed")
+
+    @abstractmethod
+    def _reset(self, scene: Scene) -> Observation:
+        """Set up the scene; the scene is already validated against the layout."""
+
+    @abstractmethod
+    def _apply(self, applied: FloatArray) -> Observation:
+        """Hold the already clamped commands for one control period."""
+
+    def _close(self) -> None:  # noqa: B027 - optional hook
+        """Release resources; called once."""
+
+
+def commands_from_mapping(
+    platform_or_layout: Platform | Layout, heights: Mapping[int, float], default: float = 0.0
+) -> FloatArray:
+    """A full command vector from {actuator id: height}, the rest at ``default``."""
+    layout = (
+        platform_or_layout.layout if isinstance(platform_or_layout, Platform) else platform_or_layout
+    )
+    commands = np.full(layout.n_actuators, default, dtype=float)
+    for actuator, height in heights.items():
+        layout.actuator_xy(actuator)  # raises for an unknown actuator
+        commands[actuator] = height
+    return commands
+
+
+def scene_of(*placed: PlacedObject | Sequence[PlacedObject], seed: int = 0) -> Scene:
+    """Convenience: ``scene_of(PlacedObject(...), PlacedObject(...), seed=1)``."""
+    flat: list[PlacedObject] = []
+    for item in placed:
+        if isinstance(item, PlacedObject):
+            flat.append(item)
+        else:
+            flat.extend(item)
+    return Scene(objects=tuple(flat), seed=seed)
