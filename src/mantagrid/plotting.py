@@ -1,0 +1,336 @@
+"""Figures of a run: the top view of the platform with object tracks, actuator heights.
+
+Figures are drawn on a :class:`matplotlib.figure.Figure` with the Agg canvas directly, so
+nothing here touches pyplot's global state or the process-wide matplotlib backend (safe in
+headless runs and inside notebooks alike), and nothing is drawn or configured at import.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mantagrid.errors import RunFolderError
+from mantagrid.layout import Layout
+
+DPI = 150
+
+_MODULE_FACE = "#eef1f6"
+_MODULE_EDGE = "#9aa3b0"
+_ACTUATOR = "#3b3f46"
+_LABEL = "#5a616b"
+_FABRIC = "#7a818c"
+_MAX_LEGEND_ACTUATORS = 16
+
+
+def _xy_array(value: ArrayLike, what: str) -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise RunFolderError(f"{what} must be numbers, an array of shape (N, 2)") from None
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise RunFolderError(f"{what} must have shape (N, 2), got {arr.shape}")
+    return arr
+
+
+def _point(value: ArrayLike, what: str) -> tuple[float, float]:
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise RunFolderError(f"{what} must be an (x, y) pair of numbers") from None
+    if arr.size < 2:
+        raise RunFolderError(f"{what} must be an (x, y) pair, got {arr.size} value(s)")
+    return (float(arr[0]), float(arr[1]))
+
+
+def _new_figure(figsize: tuple[float, float]) -> Any:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=DPI)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig: Any, path: str | os.PathLike[str]) -> Path:
+    target = Path(path)
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(target, dpi=DPI, format="png", bbox_inches="tight", pad_inches=0.05)
+    except OSError as err:
+        raise RunFolderError(f"cannot write figure {target}: {err.strerror or err}") from None
+    finally:
+        fig.clear()
+    return target
+
+
+def _colours(names: Sequence[str]) -> dict[str, Any]:
+    from matplotlib import colormaps
+
+    cmap = colormaps["tab10" if len(names) <= 10 else "tab20"]
+    n = cmap.N
+    return {name: cmap(i % n) for i, name in enumerate(names)}
+
+
+def _paper_style(ax: Any) -> None:
+    ax.grid(False)
+    for side in ("top", "right"):
+        ax.spines[side].set_visible(False)
+    ax.tick_params(direction="out", length=3, labelsize=8)
+
+
+def plot_top_view(
+    layout: Layout,
+    tracks: Mapping[str, ArrayLike],
+    path: str | os.PathLike[str],
+    *,
+    starts: Mapping[str, ArrayLike] | None = None,
+    ends: Mapping[str, ArrayLike] | None = None,
+    targets: Mapping[str, ArrayLike] | None = None,
+    threshold_m: float | None = None,
+    title: str | None = None,
+    fabric_margin_m: float = 0.1,
+) -> Path:
+    """Top view of the platform with object tracks; writes a PNG at 150 dpi.
+
+    Platform axes (x right, y up, metres, equal aspect). ``tracks`` maps an object name to
+    an array (N, 2) of xy. Starts (circles) and ends (crosses) default to the first and last
+    finite point of each track; ``targets`` (stars) and, with ``threshold_m``, a circle of
+    that radius around each target are drawn in the object's colour. Returns the path.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle, Rectangle
+
+    if not (math.isfinite(fabric_margin_m) and fabric_margin_m >= 0):
+        raise RunFolderError(f"fabric_margin_m must be >= 0, got {fabric_margin_m!r}")
+    if threshold_m is not None and not (math.isfinite(threshold_m) and threshold_m > 0):
+        raise RunFolderError(f"threshold_m must be a positive distance, got {threshold_m!r}")
+
+    track_arrays = {name: _xy_array(xy, f"track {name!r}") for name, xy in tracks.items()}
+    start_pts: dict[str, tuple[float, float]] = {}
+    end_pts: dict[str, tuple[float, float]] = {}
+    for name, arr in track_arrays.items():
+        finite = arr[np.all(np.isfinite(arr), axis=1)]
+        if finite.shape[0]:
+            start_pts[name] = (float(finite[0, 0]), float(finite[0, 1]))
+            end_pts[name] = (float(finite[-1, 0]), float(finite[-1, 1]))
+    if starts is not None:
+        start_pts = {name: _point(xy, f"start of {name!r}") for name, xy in starts.items()}
+    if ends is not None:
+        end_pts = {name: _point(xy, f"end of {name!r}") for name, xy in ends.items()}
+    target_pts = {name: _point(xy, f"target of {name!r}") for name, xy in (targets or {}).items()}
+
+    names: list[str] = []
+    for group in (track_arrays, start_pts, end_pts, target_pts):
+        names.extend(name for name in group if name not in names)
+    colour = _colours(names)
+
+    half_w = layout.width_m / 2
+    half_h = layout.height_m / 2
+    side = max(layout.width_m, layout.height_m) + 2 * fabric_margin_m
+    scale = 4.2 / max(side, 1e-9)
+    fig = _new_figure(
+        (
+            max(3.0, (layout.width_m + 2 * fabric_margin_m) * scale + 1.8),
+            max(3.0, (layout.height_m + 2 * fabric_margin_m) * scale + 0.6),
+        )
+    )
+    ax = fig.add_subplot(1, 1, 1)
+    _paper_style(ax)
+
+    many = layout.n_modules > 64
+    font = 6 if many else 7
+    pitch = layout.pitch_m
+    for m in range(layout.n_modules):
+        cx, cy = layout.module_center(m)
+        ax.add_patch(
+            Rectangle(
+                (cx - pitch / 2, cy - pitch / 2),
+                pitch,
+                pitch,
+                facecolor=_MODULE_FACE,
+                edgecolor=_MODULE_EDGE,
+                linewidth=0.6,
+                zorder=0,
+            )
+        )
+        if not many:
+            ax.text(cx, cy, f"M{m}", ha="center", va="center", fontsize=font + 1, color=_LABEL)
+    ax.add_patch(
+        Rectangle(
+            (-half_w - fabric_margin_m, -half_h - fabric_margin_m),
+            layout.width_m + 2 * fabric_margin_m,
+            layout.height_m + 2 * fabric_margin_m,
+            fill=False,
+            edgecolor=_FABRIC,
+            linestyle=(0, (4, 3)),
+            linewidth=0.8,
+            zorder=1,
+        )
+    )
+    act = layout.actuator_positions
+    ax.scatter(act[:, 0], act[:, 1], s=10, color=_ACTUATOR, zorder=3, linewidths=0)
+    if not many:
+        offset = 0.04 * pitch
+        for a in range(layout.n_actuators):
+            x, y = act[a]
+            ax.text(
+                x + offset,
+                y + offset,
+                f"A{a}",
+                ha="left",
+                va="bottom",
+                fontsize=font - 1,
+                color=_LABEL,
+                zorder=3,
+            )
+
+    for name, arr in track_arrays.items():
+        ax.plot(arr[:, 0], arr[:, 1], color=colour[name], linewidth=1.4, label=name, zorder=4)
+    for name, (x, y) in start_pts.items():
+        ax.plot(x, y, marker="o", markersize=5, color=colour[name], linestyle="none", zorder=5)
+    for name, (x, y) in end_pts.items():
+        ax.plot(
+            x, y, marker="x", markersize=6, mew=1.6, color=colour[name], linestyle="none", zorder=5
+        )
+    for name, (x, y) in target_pts.items():
+        ax.plot(
+            x,
+            y,
+            marker="*",
+            markersize=9,
+            color=colour[name],
+            markeredgecolor="black",
+            markeredgewidth=0.4,
+            linestyle="none",
+            zorder=6,
+        )
+        if threshold_m is not None:
+            ax.add_patch(
+                Circle(
+                    (x, y),
+                    threshold_m,
+                    fill=False,
+                    edgecolor=colour[name],
+                    linestyle=(0, (2, 2)),
+                    linewidth=0.9,
+                    zorder=4,
+                )
+            )
+
+    # limits: the fabric plus anything drawn outside it
+    xs = [-half_w - fabric_margin_m, half_w + fabric_margin_m]
+    ys = [-half_h - fabric_margin_m, half_h + fabric_margin_m]
+    for arr in track_arrays.values():
+        finite = arr[np.all(np.isfinite(arr), axis=1)]
+        if finite.shape[0]:
+            xs += [float(finite[:, 0].min()), float(finite[:, 0].max())]
+            ys += [float(finite[:, 1].min()), float(finite[:, 1].max())]
+    radius = threshold_m or 0.0
+    for group, r in ((start_pts, 0.0), (end_pts, 0.0), (target_pts, radius)):
+        for x, y in group.values():
+            if math.isfinite(x) and math.isfinite(y):
+                xs += [x - r, x + r]
+                ys += [y - r, y + r]
+    pad = 0.04 * side
+    ax.set_xlim(min(xs) - pad, max(xs) + pad)
+    ax.set_ylim(min(ys) - pad, max(ys) + pad)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("x [m]", fontsize=9)
+    ax.set_ylabel("y [m]", fontsize=9)
+    if title:
+        ax.set_title(title, fontsize=10)
+
+    handles = [
+        Line2D([], [], color=colour[name], linewidth=1.4, label=name) for name in track_arrays
+    ]
+    markers = []
+    if start_pts:
+        markers.append(Line2D([], [], marker="o", color="0.3", linestyle="none", label="start"))
+    if end_pts:
+        markers.append(
+            Line2D([], [], marker="x", mew=1.6, color="0.3", linestyle="none", label="end")
+        )
+    if target_pts:
+        markers.append(
+            Line2D([], [], marker="*", markersize=9, color="0.3", linestyle="none", label="target")
+        )
+    if threshold_m is not None and target_pts:
+        markers.append(
+            Line2D([], [], color="0.3", linestyle=(0, (2, 2)), label=f"threshold {threshold_m:g} m")
+        )
+    if handles or markers:
+        ax.legend(
+            handles=handles + markers,
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            fontsize=7,
+            frameon=False,
+            borderaxespad=0.0,
+        )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_actuators(
+    times: ArrayLike,
+    heights: ArrayLike,
+    path: str | os.PathLike[str],
+    labels: Sequence[str] | None = None,
+    *,
+    title: str | None = None,
+) -> Path:
+    """Actuator heights over time, one line per actuator; writes a PNG at 150 dpi.
+
+    ``times`` has shape (N,), ``heights`` (N, n_actuators) in metres; ``labels`` defaults to
+    ``A0, A1, ...``. Returns the path.
+    """
+    try:
+        t = np.asarray(times, dtype=np.float64).reshape(-1)
+        h = np.asarray(heights, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise RunFolderError("times and heights must be numbers") from None
+    if h.ndim == 1:
+        h = h.reshape(-1, 1)
+    if h.ndim != 2 or h.shape[0] != t.size:
+        raise RunFolderError(
+            f"heights must have shape (N, n_actuators) with N = {t.size} times, got {h.shape}"
+        )
+    n = h.shape[1]
+    names = list(labels) if labels is not None else [f"A{i}" for i in range(n)]
+    if len(names) != n:
+        raise RunFolderError(f"got {len(names)} labels for {n} actuators")
+
+    colour = _colours([str(i) for i in range(n)])
+    fig = _new_figure((6.0, 3.2))
+    ax = fig.add_subplot(1, 1, 1)
+    _paper_style(ax)
+    ax.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
+    for i, name in enumerate(names):
+        ax.plot(t, h[:, i], color=colour[str(i)], linewidth=1.1, label=name)
+    ax.set_xlabel("time [s]", fontsize=9)
+    ax.set_ylabel("height [m]", fontsize=9)
+    if t.size:
+        ax.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)) if t.size > 1 else float(t[0]) + 1)
+    if title:
+        ax.set_title(title, fontsize=10)
+    if 0 < n <= _MAX_LEGEND_ACTUATORS:
+        ax.legend(
+            loc="upper left",
+            bbox_to_anchor=(1.02, 1.0),
+            fontsize=7,
+            frameon=False,
+            borderaxespad=0.0,
+            ncol=1 if n <= 10 else 2,
+        )
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+__all__ = ["plot_actuators", "plot_top_view"]
