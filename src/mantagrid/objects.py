@@ -29,6 +29,9 @@ SHAPES = ("sphere", "box", "cylinder", "ellipsoid")
 DEFAULT_FRICTION = (0.5, 0.005, 0.002)
 """Sliding, torsional and rolling friction (DESIGN §5: objects settle with these)."""
 
+PRINTED_FRICTION = (0.25, 0.005, 0.002)
+"""3-D printed plastic (PLA) on polyester: slides once the slope passes about 14°."""
+
 
 @dataclass(frozen=True)
 class ObjectSpec:
@@ -123,10 +126,11 @@ CATALOGUE: dict[str, ObjectSpec] = {
     for spec in (
         ObjectSpec("sphere", "sphere", (0.0225,), 0.032, description="moulded ball, 4.5 cm"),
         ObjectSpec(
-            "cube", "box", (0.021, 0.021, 0.021), 0.031, description="FDM printed cube, 4.2 cm"
+            "cube", "box", (0.021, 0.021, 0.021), 0.031, friction=PRINTED_FRICTION,
+            description="FDM printed cube, 4.2 cm",
         ),
         ObjectSpec(
-            "puck", "cylinder", (0.035, 0.0125), 0.026, lying=False,
+            "puck", "cylinder", (0.035, 0.0125), 0.026, lying=False, friction=PRINTED_FRICTION,
             description="FDM printed disk, 7 cm x 2.5 cm (the paper's 'disk')",
         ),
         ObjectSpec(
@@ -142,7 +146,8 @@ CATALOGUE: dict[str, ObjectSpec] = {
             description="egg, 4.1-6.2 cm, lying on its side",
         ),
         ObjectSpec(
-            "dice", "box", (0.0075, 0.0075, 0.0075), 0.005, description="moulded die, 1.5 cm"
+            "dice", "box", (0.0075, 0.0075, 0.0075), 0.005, friction=PRINTED_FRICTION,
+            description="moulded die, 1.5 cm",
         ),
     )
 }

@@ -1,0 +1,196 @@
+"""The ``mantagrid`` command.
+
+Every error mantagrid raises on purpose is printed as one line (``error: ...``) with exit
+status 2; nothing prints a traceback for bad input.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from mantagrid.errors import MantagridError
+
+app = typer.Typer(
+    name="mantagrid",
+    help="Modular soft manipulation surfaces: layout, MuJoCo fabric simulation, demo.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+GridOption = Annotated[str, typer.Option("--grid", help="modules as ROWSxCOLS, e.g. 2x2")]
+PitchOption = Annotated[float, typer.Option("--pitch", help="actuator spacing in metres")]
+JsonOption = Annotated[bool, typer.Option("--json", help="print JSON instead of a table")]
+
+
+def _print_json(payload: Any) -> None:
+    typer.echo(json.dumps(payload, indent=2))
+
+
+@app.command()
+def layout(grid: GridOption = "2x2", pitch: PitchOption = 0.5, as_json: JsonOption = False) -> None:
+    """Print the actuators and modules of a grid (the paper's numbering, row-major)."""
+    from mantagrid.layout import Layout
+
+    lay = Layout.from_grid(grid, pitch_m=pitch)
+    if as_json:
+        _print_json(lay.to_dict())
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    console.print(
+        f"[bold]{lay.grid}[/bold] grid, pitch {lay.pitch_m:g} m: {lay.n_actuators} actuators, "
+        f"{lay.n_modules} modules, workspace {lay.width_m:g} x {lay.height_m:g} m "
+        "(origin at the centre, +x right, +y up)"
+    )
+    table = Table("module", "actuators", "centre x, y (m)", "edge neighbours", "diagonal")
+    for m in range(lay.n_modules):
+        cx, cy = lay.module_center(m)
+        table.add_row(
+            f"M{m}",
+            " ".join(f"A{a}" for a in lay.actuators_of(m)),
+            f"{cx:+.3f}, {cy:+.3f}",
+            " ".join(f"M{n}" for n in lay.edge_neighbours(m)),
+            " ".join(f"M{n}" for n in lay.diagonal_neighbours(m)),
+        )
+    console.print(table)
+
+
+@app.command()
+def objects(as_json: JsonOption = False) -> None:
+    """List the object catalogue (the paper's Table I)."""
+    from mantagrid.objects import CATALOGUE
+
+    if as_json:
+        _print_json([spec.to_dict() for spec in CATALOGUE.values()])
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table("name", "shape", "mass (g)", "size", "friction", "description")
+    for spec in CATALOGUE.values():
+        table.add_row(
+            spec.name,
+            spec.shape,
+            f"{spec.mass_kg * 1000:g}",
+            spec.describe_size(),
+            f"{spec.friction[0]:g}",
+            spec.description,
+        )
+    Console().print(table)
+    typer.echo(
+        "Custom objects: NAME:key=value,... e.g. sphere:radius=0.03,mass=0.06, "
+        "box:size=0.05,mass_g=40, cylinder:radius=0.02,height=0.1,mass=0.05,lying=true, "
+        "or a YAML file."
+    )
+
+
+@app.command()
+def model(
+    grid: GridOption = "2x2",
+    pitch: PitchOption = 0.5,
+    obj: Annotated[
+        list[str] | None, typer.Option("--object", help="object name or spec; repeatable")
+    ] = None,
+    xml: Annotated[Path | None, typer.Option("--xml", help="also write the model as MJCF")] = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Build the MuJoCo model of a platform and print its size counts."""
+    from mantagrid.layout import Layout
+    from mantagrid.objects import resolve_object, with_name
+    from mantagrid.platform import sim
+
+    lay = Layout.from_grid(grid, pitch_m=pitch)
+    specs = [resolve_object(text) for text in (obj or [])]
+    specs = [with_name(s, f"{s.name}{i}") if len(specs) > 1 else s for i, s in enumerate(specs)]
+    spec, _ = sim.build_spec(lay, sim.SimConfig(), specs)
+    built = sim.build_model(lay, sim.SimConfig(), specs)
+    if xml is not None:
+        xml.write_text(spec.to_xml())
+    sizes = built.sizes
+    if as_json:
+        _print_json({"grid": lay.grid, **sizes})
+    else:
+        typer.echo(", ".join(f"{k}={v}" for k, v in sizes.items()))
+
+
+@app.command()
+def demo(
+    grid: GridOption = "2x2",
+    obj: Annotated[str, typer.Option("--object", help="object name or spec")] = "sphere",
+    route: Annotated[
+        str | None, typer.Option("--route", help="modules to visit, e.g. 0,1,3 (default M0->M1->M3)")
+    ] = None,
+    seed: Annotated[int, typer.Option("--seed", help="tracker noise / dropout seed")] = 0,
+    runs_dir: Annotated[Path, typer.Option("--runs-dir", help="where run folders go")] = Path(
+        "runs"
+    ),
+    video: Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """The main job: simulate the paper's passing rule moving an object M0 -> M1 -> M3."""
+    from mantagrid.control.passing import timed_schedule_for
+    from mantagrid.layout import Layout
+    from mantagrid.objects import resolve_object
+    from mantagrid.platform.sim import SimPlatform
+    from mantagrid.runtime.demo_job import DemoOptions, run_demo_job
+
+    lay = Layout.from_grid(grid)
+    spec = resolve_object(obj)
+    modules = _parse_route(route) if route is not None else None
+    options = DemoOptions(
+        layout=lay,
+        obj=spec,
+        route=modules,
+        schedule=timed_schedule_for(spec.name),
+        seed=seed,
+        runs_dir=runs_dir,
+        video=video,
+        show_progress=not as_json,
+    )
+    options.resolved_route()  # bad routes fail before the simulation is built
+    with SimPlatform(lay) as platform:
+        render = platform.render if video else None
+        result, run_dir = run_demo_job(platform, options, render=render)
+    if as_json:
+        _print_json({**result.to_dict(), "run_dir": str(run_dir)})
+    else:
+        x, y, z = result.final_position
+        typer.echo(
+            "modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited)
+        )
+        typer.echo(f"final position: x={x:+.3f} m, y={y:+.3f} m, z={z:.3f} m")
+        typer.echo(f"{'success' if result.success else 'FAILED'}: planned route "
+                   + " -> ".join(f"M{m}" for m in result.route))
+        typer.echo(f"run folder: {run_dir}")
+    if not result.success:
+        raise typer.Exit(1)
+
+
+def _parse_route(text: str) -> list[int]:
+    from mantagrid.errors import ConfigError
+
+    try:
+        return [int(part.strip().lstrip("Mm")) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise ConfigError(f"bad route {text!r}: expected module ids such as 0,1,3") from None
+
+
+def main() -> None:
+    """Console entry point: one-line errors, no tracebacks for bad input."""
+    try:
+        app()  # standalone: usage errors print their own message and exit
+    except MantagridError as err:
+        typer.echo(f"error: {err}", err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Pure controllers: numbers in, actuator commands out (no I/O, no MuJoCo)."""

@@ -1,0 +1,1 @@
+"""Runs controllers against a Platform at the control rate and logs what happens."""
