@@ -126,7 +126,8 @@ def demo(
     grid: GridOption = "2x2",
     obj: Annotated[str, typer.Option("--object", help="object name or spec")] = "sphere",
     route: Annotated[
-        str | None, typer.Option("--route", help="modules to visit, e.g. 0,1,3 (default M0->M1->M3)")
+        str | None,
+        typer.Option("--route", help="modules to visit, e.g. 0,1,3 (default M0->M1->M3)"),
     ] = None,
     seed: Annotated[int, typer.Option("--seed", help="tracker noise / dropout seed")] = 0,
     runs_dir: Annotated[Path, typer.Option("--runs-dir", help="where run folders go")] = Path(
@@ -156,19 +157,20 @@ def demo(
         show_progress=not as_json,
     )
     options.resolved_route()  # bad routes fail before the simulation is built
-    with SimPlatform(lay) as platform:
+    platform = SimPlatform(lay)
+    with platform:
         render = platform.render if video else None
         result, run_dir = run_demo_job(platform, options, render=render)
     if as_json:
         _print_json({**result.to_dict(), "run_dir": str(run_dir)})
     else:
         x, y, z = result.final_position
-        typer.echo(
-            "modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited)
-        )
+        typer.echo("modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited))
         typer.echo(f"final position: x={x:+.3f} m, y={y:+.3f} m, z={z:.3f} m")
-        typer.echo(f"{'success' if result.success else 'FAILED'}: planned route "
-                   + " -> ".join(f"M{m}" for m in result.route))
+        typer.echo(
+            f"{'success' if result.success else 'FAILED'}: planned route "
+            + " -> ".join(f"M{m}" for m in result.route)
+        )
         typer.echo(f"run folder: {run_dir}")
     if not result.success:
         raise typer.Exit(1)

@@ -254,6 +254,12 @@ class Layout:
             return None
         col = min(int(math.floor((x - self.x_min) / self.pitch_m)), self.cols - 1)
         row = min(int(math.floor((self.y_max - y) / self.pitch_m)), self.rows - 1)
+        # x belongs to [left, right): a point on a column boundary goes to the right, even
+        # when rounding put it a hair to the left
+        if col + 1 < self.cols and math.isclose(
+            self.x_min + (col + 1) * self.pitch_m, x, abs_tol=1e-12
+        ):
+            col += 1
         # y belongs to (bottom, top]: a point exactly on a row boundary goes to the row above
         if row > 0 and math.isclose(self.y_max - row * self.pitch_m, y, abs_tol=1e-12):
             row -= 1

@@ -211,7 +211,8 @@ class RunWriter:
 
     ``RunWriter(path)`` writes into ``path`` (created if missing; an existing empty folder is
     used, an existing non-empty one is refused). ``RunWriter(root=R, name=N)`` creates
-    ``R/<UTC timestamp>-N`` (``R`` defaults to ``runs``). The folder, ``config.yaml``, ``metadata.json`` and
+    ``R/<UTC timestamp>-N`` (``R`` defaults to ``runs``). The folder, ``config.yaml``,
+    ``metadata.json`` and
     ``events.jsonl`` are written when the writer is constructed. On leaving a ``with`` block
     because of an exception the run is marked ``failed: <message>`` and everything buffered
     is flushed; the exception propagates.

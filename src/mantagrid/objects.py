@@ -126,27 +126,50 @@ CATALOGUE: dict[str, ObjectSpec] = {
     for spec in (
         ObjectSpec("sphere", "sphere", (0.0225,), 0.032, description="moulded ball, 4.5 cm"),
         ObjectSpec(
-            "cube", "box", (0.021, 0.021, 0.021), 0.031, friction=PRINTED_FRICTION,
+            "cube",
+            "box",
+            (0.021, 0.021, 0.021),
+            0.031,
+            friction=PRINTED_FRICTION,
             description="FDM printed cube, 4.2 cm",
         ),
         ObjectSpec(
-            "puck", "cylinder", (0.035, 0.0125), 0.026, lying=False, friction=PRINTED_FRICTION,
+            "puck",
+            "cylinder",
+            (0.035, 0.0125),
+            0.026,
+            lying=False,
+            friction=PRINTED_FRICTION,
             description="FDM printed disk, 7 cm x 2.5 cm (the paper's 'disk')",
         ),
         ObjectSpec(
-            "apple", "ellipsoid", (0.035, 0.033, 0.03), 0.1204,
+            "apple",
+            "ellipsoid",
+            (0.035, 0.033, 0.03),
+            0.1204,
             description="apple, diameter 5-7 cm (a slightly flattened near-sphere)",
         ),
         ObjectSpec(
-            "cylinder", "cylinder", (0.015, 0.065), 0.0713, lying=True,
+            "cylinder",
+            "cylinder",
+            (0.015, 0.065),
+            0.0713,
+            lying=True,
             description="hand-sanitiser spray bottle, 3 x 13 cm, lying on its side",
         ),
         ObjectSpec(
-            "egg", "ellipsoid", (0.031, 0.0205, 0.0205), 0.0612,
+            "egg",
+            "ellipsoid",
+            (0.031, 0.0205, 0.0205),
+            0.0612,
             description="egg, 4.1-6.2 cm, lying on its side",
         ),
         ObjectSpec(
-            "dice", "box", (0.0075, 0.0075, 0.0075), 0.005, friction=PRINTED_FRICTION,
+            "dice",
+            "box",
+            (0.0075, 0.0075, 0.0075),
+            0.005,
+            friction=PRINTED_FRICTION,
             description="moulded die, 1.5 cm",
         ),
     )
@@ -210,7 +233,8 @@ def object_from_mapping(values: Mapping[str, Any], base: ObjectSpec | None = Non
     unknown = sorted(set(values) - allowed)
     if unknown:
         raise ObjectSpecError(
-            f"unknown key(s) {', '.join(unknown)} for a {shape}: allowed {', '.join(sorted(allowed))}"
+            f"unknown key(s) {', '.join(unknown)} for a {shape}: "
+            f"allowed {', '.join(sorted(allowed))}"
         )
     keys = {k: v for k, v in values.items() if k not in {"shape", "name", "description"}}
     num = {k: _number(k, v) for k, v in keys.items() if k not in {"lying", "friction"}}
@@ -226,6 +250,8 @@ def object_from_mapping(values: Mapping[str, Any], base: ObjectSpec | None = Non
         radius = num.get("radius", num["diameter"] / 2 if "diameter" in num else None)
         size = [radius] if radius is not None else size
     elif shape == "box":
+        if size is None and all(k in num for k in ("sx", "sy", "sz")):
+            size = [num["sx"] / 2, num["sy"] / 2, num["sz"] / 2]
         if "size" in num:
             size = [num["size"] / 2] * 3
         for i, key in enumerate(("sx", "sy", "sz")):
@@ -250,15 +276,17 @@ def object_from_mapping(values: Mapping[str, Any], base: ObjectSpec | None = Non
         if "lying" in keys:
             lying = _boolean("lying", keys["lying"])
     else:
-        cur = size or [None, None, None]
+        axes: list[float | None] = list(size) if size is not None else [None, None, None]
         for i, axis in enumerate("xyz"):
             if f"r{axis}" in num:
-                cur[i] = num[f"r{axis}"]
+                axes[i] = num[f"r{axis}"]
             elif f"d{axis}" in num:
-                cur[i] = num[f"d{axis}"] / 2
-        if any(v is None for v in cur):
+                axes[i] = num[f"d{axis}"] / 2
+        if any(v is None for v in axes):
             raise ObjectSpecError("a custom ellipsoid needs rx, ry, rz (or dx, dy, dz)")
-        size = cur
+        size = [float(v) for v in axes if v is not None]
+    if size is None:
+        raise ObjectSpecError(f"a custom {shape} needs its size")
 
     if "mass" in num and "mass_g" in num:
         raise ObjectSpecError("give mass (kg) or mass_g (g), not both")
@@ -284,7 +312,14 @@ def object_from_mapping(values: Mapping[str, Any], base: ObjectSpec | None = Non
             raise ObjectSpecError("friction takes one value (sliding) or three")
     default_name = base.name if base is not None else shape
     name = str(values.get("name", default_name)).strip()
-    description = str(values.get("description", base.description if base else "custom object"))
+    if "description" in values:
+        description = str(values["description"])
+    elif base is not None and not keys:
+        description = base.description
+    elif base is not None:
+        description = f"custom {shape} based on the catalogue's {base.name}"
+    else:
+        description = f"custom {shape}"
     return ObjectSpec(
         name=name,
         shape=shape,
@@ -343,6 +378,8 @@ def load_objects(path: str | Path) -> list[ObjectSpec]:
         raise ObjectSpecError(f"object file {file} does not exist") from None
     except yaml.YAMLError as err:
         raise ObjectSpecError(f"object file {file} is not valid YAML: {err}") from None
+    if data is None:
+        return []
     entries = data if isinstance(data, list) else [data]
     objects = []
     for index, entry in enumerate(entries):

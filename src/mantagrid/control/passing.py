@@ -67,7 +67,7 @@ def passing_commands(
 # settings need other values. Objects without an entry use the sphere's.
 TIMED_SCHEDULES: dict[str, PassingSchedule] = {
     "sphere": PassingSchedule(h_raise_m=0.05, t_raise_s=0.9, t_settle_s=2.0),
-    "puck": PassingSchedule(h_raise_m=0.1, t_raise_s=0.8, t_settle_s=2.0),
+    "puck": PassingSchedule(h_raise_m=0.1, t_raise_s=0.9, t_settle_s=2.0),
     "cube": PassingSchedule(h_raise_m=0.15, t_raise_s=0.8, t_settle_s=2.0),
 }
 

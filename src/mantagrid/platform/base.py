@@ -306,7 +306,9 @@ def commands_from_mapping(
 ) -> FloatArray:
     """A full command vector from {actuator id: height}, the rest at ``default``."""
     layout = (
-        platform_or_layout.layout if isinstance(platform_or_layout, Platform) else platform_or_layout
+        platform_or_layout.layout
+        if isinstance(platform_or_layout, Platform)
+        else platform_or_layout
     )
     commands = np.full(layout.n_actuators, default, dtype=float)
     for actuator, height in heights.items():

@@ -113,7 +113,8 @@ def _figures(run_dir: Path, layout: Layout, result: PassingRunResult) -> None:
         {name: track},
         run_dir / "trajectory.png",
         targets={name: target},
-        title=f"{name}: " + " -> ".join(f"M{m}" for m in result.route)
+        title=f"{name}: "
+        + " -> ".join(f"M{m}" for m in result.route)
         + (" (reached)" if result.success else " (FAILED)"),
     )
     times = table.column("time_s").to_numpy()

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from itertools import pairwise
 from typing import Any
 
 import numpy as np
@@ -86,11 +87,9 @@ def check_route(layout: Layout, route: Sequence[int]) -> tuple[int, ...]:
         raise ConfigError("a route needs at least two modules")
     for module in route:
         layout.module_rc(module)  # raises for an unknown module
-    for src, dst in zip(route, route[1:], strict=False):
+    for src, dst in pairwise(route):
         if not layout.are_edge_adjacent(src, dst):
-            raise ConfigError(
-                f"route step M{src} -> M{dst} is not between edge-adjacent modules"
-            )
+            raise ConfigError(f"route step M{src} -> M{dst} is not between edge-adjacent modules")
     return tuple(int(m) for m in route)
 
 
@@ -134,7 +133,7 @@ def run_passing(
     if writer is not None:
         writer.log_step(observation, observation.applied_commands)
     hops = []
-    for src, dst in zip(route, route[1:], strict=False):
+    for src, dst in pairwise(route):
         if writer is not None:
             writer.log_event("hop_start", f"passing M{src} -> M{dst}", src=src, dst=dst)
         tilt = passing_commands(layout, src, dst, schedule.h_raise_m)

@@ -136,6 +136,7 @@ def _fabric_xml(layout: Layout, config: SimConfig, grid: FabricGrid) -> str:
     area = float((grid.xs[-1] - grid.xs[0]) * (grid.ys[-1] - grid.ys[0]))
     mass = fab.areal_density_kg_m2 * area
     solref = f"{fab.contact_solref_timeconst_s:g} 1"
+    friction = " ".join(f"{v:g}" for v in fab.friction)
     extent = max(layout.width_m, layout.height_m) + 2 * fab.margin_m
     cam_dist = 0.95 * extent + 0.35
     rest = config.rest_height_m
@@ -164,7 +165,7 @@ def _fabric_xml(layout: Layout, config: SimConfig, grid: FabricGrid) -> str:
     <flexcomp name="{FABRIC_NAME}" type="direct" dim="2" pos="0 0 {rest:g}"
               point="{points}" element="{" ".join(map(str, elements))}"
               radius="{fab.radius_m:g}" mass="{mass:.6f}" rgba=".2 .45 .75 1">
-      <contact selfcollide="none" condim="3" solref="{solref}" friction="{" ".join(f"{v:g}" for v in fab.friction)}"
+      <contact selfcollide="none" condim="3" solref="{solref}" friction="{friction}"
                contype="{_FABRIC_BITS}" conaffinity="{_FABRIC_BITS}"/>
       <elasticity young="{fab.young_pa:g}" poisson="{fab.poisson:g}"
                   thickness="{fab.thickness_m:g}" damping="{fab.damping:g}"

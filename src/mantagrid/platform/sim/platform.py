@@ -37,7 +37,9 @@ from mantagrid.platform.sim.config import SimConfig
 from mantagrid.platform.tracking import SimulatedTracker
 
 _WARNING_NAMES = {
-    int(value): name for name, value in mujoco.mjtWarning.__members__.items() if name != "mjNWARNING"
+    int(value): name
+    for name, value in mujoco.mjtWarning.__members__.items()
+    if name != "mjNWARNING"
 }
 
 
@@ -278,8 +280,7 @@ class SimPlatform(Platform):
                 PlatformEvent(
                     time_s,
                     "solver_warning",
-                    f"MuJoCo warning {warning} ({counts[index] - self._warning_counts[index]} "
-                    "new)",
+                    f"MuJoCo warning {warning} ({counts[index] - self._warning_counts[index]} new)",
                     {"warning": warning, "count": int(counts[index])},
                 )
             )
