@@ -33,11 +33,26 @@ def _print_json(payload: Any) -> None:
 
 
 @app.command()
-def layout(grid: GridOption = "2x2", pitch: PitchOption = 0.5, as_json: JsonOption = False) -> None:
+def layout(
+    grid: GridOption = "2x2",
+    pitch: PitchOption = 0.5,
+    point: Annotated[
+        str | None, typer.Option("--point", help="X,Y in metres: print the module holding it")
+    ] = None,
+    as_json: JsonOption = False,
+) -> None:
     """Print the actuators and modules of a grid (the paper's numbering, row-major)."""
     from mantagrid.layout import Layout
 
     lay = Layout.from_grid(grid, pitch_m=pitch)
+    if point is not None:
+        x, y = _parse_point(point)
+        module = lay.module_of(x, y)
+        if as_json:
+            _print_json({"x": x, "y": y, "module": module})
+        else:
+            typer.echo(f"M{module}")
+        return
     if as_json:
         _print_json(lay.to_dict())
         return
@@ -174,6 +189,21 @@ def demo(
         typer.echo(f"run folder: {run_dir}")
     if not result.success:
         raise typer.Exit(1)
+
+
+def _parse_point(text: str) -> tuple[float, float]:
+    import math
+
+    from mantagrid.errors import ConfigError
+
+    parts = text.split(",")
+    try:
+        x, y = (float(part) for part in parts)
+    except ValueError:
+        raise ConfigError(f"bad point {text!r}: expected X,Y in metres, e.g. 0.25,-0.1") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(f"bad point {text!r}: coordinates must be finite")
+    return x, y
 
 
 def _parse_route(text: str) -> list[int]:

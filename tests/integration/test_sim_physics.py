@@ -49,15 +49,17 @@ def test_object_on_level_platform_settles_and_stays(platform_2x2: SimPlatform, n
     assert 0.5 * spec.half_height_m < gap < spec.half_height_m + radius + 0.02
 
 
-def test_tilted_module_sends_sphere_downhill() -> None:
+@pytest.mark.parametrize("uphill_deg", [0.0, 30.0, 60.0, 135.0])
+def test_tilted_module_sends_sphere_downhill(uphill_deg: float) -> None:
     layout = Layout(1, 1)
     platform = SimPlatform(layout)
     sphere = get_object("sphere")
     platform.reset(Scene((PlacedObject(sphere, 0.0, 0.0),)))
-    # a plane whose uphill direction is 30 degrees from +x: z = s * (u . xy)
-    uphill = np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])
-    slope = 0.12
-    commands = np.array([slope * float(uphill @ xy) for xy in layout.actuator_positions])
+    # a plane tilted by atan(0.3) = 16.7 deg, rising towards uphill_deg: z = s * (u . xy).
+    # (Small tilts only shift the sphere inside the sag of the sheet: the bowl that the
+    # fabric forms between its four actuators holds it.)
+    uphill = np.array([math.cos(math.radians(uphill_deg)), math.sin(math.radians(uphill_deg))])
+    commands = np.array([0.3 * float(uphill @ xy) for xy in layout.actuator_positions])
     start = platform.true_positions()["sphere"][:2].copy()
     observations = [platform.apply(commands) for _ in range(5)]
     moved = platform.true_positions()["sphere"][:2] - start

@@ -66,7 +66,7 @@ def passing_commands(
 # "Passing schedules"). Open-loop passing is fragile: they are per object, and other fabric
 # settings need other values. Objects without an entry use the sphere's.
 TIMED_SCHEDULES: dict[str, PassingSchedule] = {
-    "sphere": PassingSchedule(h_raise_m=0.05, t_raise_s=0.9, t_settle_s=2.0),
+    "sphere": PassingSchedule(h_raise_m=0.05, t_raise_s=0.9, t_settle_s=3.0),
     "puck": PassingSchedule(h_raise_m=0.1, t_raise_s=0.9, t_settle_s=2.0),
     "cube": PassingSchedule(h_raise_m=0.15, t_raise_s=0.8, t_settle_s=2.0),
 }

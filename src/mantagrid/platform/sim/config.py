@@ -53,7 +53,7 @@ class ActuatorConfig(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    kp_n_per_m: float = Field(5000.0, gt=0.0, description="servo stiffness")
+    kp_n_per_m: float = Field(20000.0, gt=0.0, description="servo stiffness")
     carriage_mass_kg: float = Field(0.2, gt=0.0, le=50.0)
     damping_ratio: float = Field(1.0, gt=0.0, le=5.0, description="servo damping ratio")
     timeconst_s: float = Field(0.05, ge=0.0, le=2.0, description="command filter (0 = none)")

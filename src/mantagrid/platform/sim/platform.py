@@ -36,6 +36,8 @@ from mantagrid.platform.sim.builder import BuiltModel, build_model
 from mantagrid.platform.sim.config import SimConfig
 from mantagrid.platform.tracking import SimulatedTracker
 
+_DIVERGENCE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
+_WARNING_INDEX = {name: int(value) for name, value in mujoco.mjtWarning.__members__.items()}
 _WARNING_NAMES = {
     int(value): name
     for name, value in mujoco.mjtWarning.__members__.items()
@@ -219,6 +221,7 @@ class SimPlatform(Platform):
         data = self.data
         if self._settled_fabric is None:
             mujoco.mj_resetData(built.model, data)
+            self._warning_counts = np.zeros(len(_WARNING_NAMES), dtype=int)
             chunk = 100
             steps = int(round(self.config.fabric_settle_s / self.config.timestep_s))
             for _ in range(max(1, steps // chunk)):
@@ -244,11 +247,21 @@ class SimPlatform(Platform):
             data.qvel[dof : dof + 6] = 0.0
 
     def _check_finite(self) -> None:
+        """Raise if the state is non-finite, or MuJoCo met a bad value and reset it itself
+        (it does that silently on NaN/huge qpos, qvel or qacc)."""
         data = self.data
-        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+        counts = self._warning_counts
+        bad = [
+            name
+            for name in _DIVERGENCE_WARNINGS
+            if data.warning[(i := _WARNING_INDEX[name])].number > counts[i]
+        ]
+        if bad or not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+            detail = f" (MuJoCo reported {', '.join(bad)} and reset the state)" if bad else ""
             raise SimulationError(
-                f"the simulation diverged at t={data.time:.3f} s (non-finite positions or "
-                "velocities); try a smaller timestep or stiffer contact settings"
+                f"the simulation diverged at t={data.time:.3f} s: non-finite or exploding "
+                f"positions, velocities or accelerations{detail}; try a smaller timestep or "
+                "stiffer contact settings"
             )
 
     def _capture(self) -> None:

@@ -1,0 +1,97 @@
+"""Speed of the MuJoCo fabric platform on one core.
+
+For 1x1, 2x2, 3x3 and 4x4 modules with one sphere at M0's centre, at the default fidelity,
+prints physics steps per second and the real-time factor (RTF = simulated s / wall s) of
+
+- a bare ``mj_step`` loop on the platform's model, and
+- the full Platform control loop (``SimPlatform.apply`` at 10 Hz: tracker at 120 Hz,
+  event scan, observation),
+
+from the same starting state with the same commands (a slow tilt back and forth), and the
+ratio of the two (the Platform's overhead). Usage::
+
+    python benchmarks/sim_speed.py [--seconds 4] [--grids 1x1,2x2,3x3,4x4]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import mujoco
+import numpy as np
+
+from mantagrid.layout import Layout
+from mantagrid.objects import get_object
+from mantagrid.platform.base import PlacedObject, Scene
+from mantagrid.platform.sim import SimPlatform
+
+
+def _commands(layout: Layout, k: int) -> np.ndarray:
+    """A gentle tilt of the whole platform that swings back and forth every 2 s."""
+    phase = np.sin(2 * np.pi * k / 20)
+    return 0.05 * phase * layout.actuator_positions[:, 0] / max(layout.width_m / 2, 1e-9)
+
+
+def bench(grid: str, seconds: float) -> dict[str, float]:
+    layout = Layout.from_grid(grid)
+    platform = SimPlatform(layout)
+    platform.reset(Scene((PlacedObject(get_object("sphere"), *layout.module_center(0)),)))
+    model = platform.model
+    start = copy.copy(platform.data)
+    periods = int(round(seconds / platform.control_period_s))
+    substeps = int(round(platform.control_period_s / model.opt.timestep))
+    commands = [_commands(layout, k) for k in range(periods)]
+
+    bare = copy.copy(start)
+    ctrl = platform.built.actuator_ctrl
+    t0 = time.perf_counter()
+    for k in range(periods):
+        bare.ctrl[ctrl] = commands[k]
+        mujoco.mj_step(model, bare, nstep=substeps)
+    bare_wall = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    for k in range(periods):
+        platform.apply(commands[k])
+    platform_wall = time.perf_counter() - t0
+    steps = periods * substeps
+    platform.close()
+    return {
+        "nflexvert": float(model.nflexvert),
+        "bare_steps_per_s": steps / bare_wall,
+        "bare_rtf": steps * model.opt.timestep / bare_wall,
+        "platform_steps_per_s": steps / platform_wall,
+        "platform_rtf": steps * model.opt.timestep / platform_wall,
+        "overhead": platform_wall / bare_wall - 1.0,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per run")
+    parser.add_argument("--grids", default="1x1,2x2,3x3,4x4")
+    args = parser.parse_args()
+    print(f"mujoco {mujoco.__version__}, one thread, {args.seconds:g} s simulated per loop")
+    header = (
+        f"{'grid':>5} {'verts':>6} {'bare steps/s':>13} {'bare RTF':>9} "
+        f"{'Platform steps/s':>17} {'Platform RTF':>13} {'overhead':>9}"
+    )
+    print(header)
+    print("-" * len(header))
+    for grid in args.grids.split(","):
+        r = bench(grid.strip(), args.seconds)
+        print(
+            f"{grid:>5} {r['nflexvert']:>6.0f} {r['bare_steps_per_s']:>13.0f} "
+            f"{r['bare_rtf']:>9.2f} {r['platform_steps_per_s']:>17.0f} "
+            f"{r['platform_rtf']:>13.2f} {r['overhead']:>8.1%}",
+            flush=True,
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,96 @@
+"""The command line: JSON shapes, and one-line errors without tracebacks for bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "mantagrid.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def test_layout_json_is_the_documented_shape() -> None:
+    result = run_cli("layout", "--grid", "2x2", "--json")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert set(data) == {"rows", "cols", "pitch_m", "actuators", "modules"}
+    assert (data["rows"], data["cols"], data["pitch_m"]) == (2, 2, 0.5)
+    assert data["actuators"][0] == {"id": 0, "x": -0.5, "y": 0.5}
+    assert data["actuators"][4] == {"id": 4, "x": 0.0, "y": 0.0}
+    assert data["modules"][0] == {"id": 0, "actuators": [0, 1, 3, 4], "center": [-0.25, 0.25]}
+    assert [m["actuators"] for m in data["modules"]] == [
+        [0, 1, 3, 4],
+        [1, 2, 4, 5],
+        [3, 4, 6, 7],
+        [4, 5, 7, 8],
+    ]
+
+
+def test_layout_json_for_a_large_grid() -> None:
+    result = run_cli("layout", "--grid", "16x3", "--pitch", "0.25", "--json")
+    data = json.loads(result.stdout)
+    assert len(data["actuators"]) == 17 * 4 and len(data["modules"]) == 48
+
+
+def test_objects_lists_the_catalogue() -> None:
+    result = run_cli("objects", "--json")
+    assert result.returncode == 0
+    names = [entry["name"] for entry in json.loads(result.stdout)]
+    assert names == ["sphere", "cube", "puck", "apple", "cylinder", "egg", "dice"]
+    table = run_cli("objects")
+    assert "egg" in table.stdout and "61.2" in table.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (("layout", "--grid", "2y2"), "bad grid"),
+        (("layout", "--grid", "0x3"), "bad grid"),
+        (("layout", "--grid", "99x2"), "bad grid"),
+        (("layout", "--grid", "x"), "bad grid"),
+        (("demo", "--grid", "two"), "bad grid"),
+        (("demo", "--object", "banana"), "unknown object"),
+        (("demo", "--object", "sphere:radius"), "malformed object spec"),
+        (("demo", "--object", "sphere:radius=abc"), "not a number"),
+        (("demo", "--object", "box:size=0.04"), "needs mass"),
+        (("demo", "--object", "sphere:radius=-1"), "out of range"),
+        (("demo", "--route", "0,3"), "not between edge-adjacent"),
+        (("demo", "--route", "0,9"), "no module"),
+        (("demo", "--grid", "1x1"), "at least a 2x2"),
+        (("model", "--object", "nope"), "unknown object"),
+        (("layout", "--point", "0.7,0"), "outside the 2x2 workspace"),
+        (("layout", "--point", "1,2,3"), "bad point"),
+        (("layout", "--point", "nan,0"), "finite"),
+    ],
+)
+def test_bad_input_gives_one_line_error(args: tuple[str, ...], needle: str) -> None:
+    result = run_cli(*args)
+    assert result.returncode != 0
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("error: ") and needle in lines[0], lines[0]
+    assert "Traceback" not in result.stderr + result.stdout
+
+
+def test_point_query_uses_the_boundary_rule() -> None:
+    assert run_cli("layout", "--point", "-0.25,0.25").stdout.strip() == "M0"
+    assert run_cli("layout", "--point", "0,0").stdout.strip() == "M1"  # right of x=0, above y=0
+    result = run_cli("layout", "--grid", "3x3", "--point", "0.1,-0.6", "--json")
+    assert json.loads(result.stdout) == {"x": 0.1, "y": -0.6, "module": 7}
+
+
+def test_model_reports_sizes() -> None:
+    result = run_cli("model", "--grid", "1x1", "--json")
+    assert result.returncode == 0, result.stderr
+    sizes = json.loads(result.stdout)
+    assert sizes["nu"] == 4 and sizes["nflex"] == 1 and sizes["nflexvert"] == 49
