@@ -10,7 +10,7 @@ prints physics steps per second and the real-time factor (RTF = simulated s / wa
 from the same starting state with the same commands (a slow tilt back and forth), and the
 ratio of the two (the Platform's overhead). Usage::
 
-    python benchmarks/sim_speed.py [--seconds 4] [--grids 1x1,2x2,3x3,4x4]
+    python benchmarks/sim_speed.py [--seconds 4] [--repeats 3] [--grids 1x1,2x2,3x3,4x4]
 """
 
 from __future__ import annotations
@@ -37,31 +37,40 @@ def _commands(layout: Layout, k: int) -> np.ndarray:
     return 0.05 * phase * layout.actuator_positions[:, 0] / max(layout.width_m / 2, 1e-9)
 
 
-def bench(grid: str, seconds: float) -> dict[str, float]:
+def bench(grid: str, seconds: float, repeats: int) -> dict[str, float]:
     layout = Layout.from_grid(grid)
     platform = SimPlatform(layout)
-    platform.reset(Scene((PlacedObject(get_object("sphere"), *layout.module_center(0)),)))
-    model = platform.model
-    start = copy.copy(platform.data)
+    scene = Scene((PlacedObject(get_object("sphere"), *layout.module_center(0)),))
     periods = int(round(seconds / platform.control_period_s))
-    substeps = int(round(platform.control_period_s / model.opt.timestep))
     commands = [_commands(layout, k) for k in range(periods)]
 
-    bare = copy.copy(start)
-    ctrl = platform.built.actuator_ctrl
-    t0 = time.perf_counter()
-    for k in range(periods):
-        bare.ctrl[ctrl] = commands[k]
-        mujoco.mj_step(model, bare, nstep=substeps)
-    bare_wall = time.perf_counter() - t0
+    def bare_loop() -> float:
+        platform.reset(scene)
+        data = copy.copy(platform.data)  # a deep copy: the platform's state is untouched
+        ctrl = platform.built.actuator_ctrl
+        substeps = int(round(platform.control_period_s / platform.model.opt.timestep))
+        t0 = time.perf_counter()
+        for k in range(periods):
+            data.ctrl[ctrl] = commands[k]
+            mujoco.mj_step(platform.model, data, nstep=substeps)
+        return time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    for k in range(periods):
-        platform.apply(commands[k])
-    platform_wall = time.perf_counter() - t0
-    steps = periods * substeps
-    platform.close()
-    return {
+    def platform_loop() -> float:
+        platform.reset(scene)
+        t0 = time.perf_counter()
+        for k in range(periods):
+            platform.apply(commands[k])
+        return time.perf_counter() - t0
+
+    platform_loop()  # warm-up: caches, CPU clock
+    bare_walls, platform_walls = [], []
+    for _ in range(repeats):  # interleaved, best of each: the least disturbed run
+        bare_walls.append(bare_loop())
+        platform_walls.append(platform_loop())
+    model = platform.model
+    steps = periods * int(round(platform.control_period_s / model.opt.timestep))
+    bare_wall, platform_wall = min(bare_walls), min(platform_walls)
+    result = {
         "nflexvert": float(model.nflexvert),
         "bare_steps_per_s": steps / bare_wall,
         "bare_rtf": steps * model.opt.timestep / bare_wall,
@@ -69,14 +78,20 @@ def bench(grid: str, seconds: float) -> dict[str, float]:
         "platform_rtf": steps * model.opt.timestep / platform_wall,
         "overhead": platform_wall / bare_wall - 1.0,
     }
+    platform.close()
+    return result
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per run")
     parser.add_argument("--grids", default="1x1,2x2,3x3,4x4")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved runs, best kept")
     args = parser.parse_args()
-    print(f"mujoco {mujoco.__version__}, one thread, {args.seconds:g} s simulated per loop")
+    print(
+        f"mujoco {mujoco.__version__}, one thread, {args.seconds:g} s simulated per loop, "
+        f"best of {args.repeats} interleaved runs after a warm-up"
+    )
     header = (
         f"{'grid':>5} {'verts':>6} {'bare steps/s':>13} {'bare RTF':>9} "
         f"{'Platform steps/s':>17} {'Platform RTF':>13} {'overhead':>9}"
@@ -84,7 +99,7 @@ def main() -> None:
     print(header)
     print("-" * len(header))
     for grid in args.grids.split(","):
-        r = bench(grid.strip(), args.seconds)
+        r = bench(grid.strip(), args.seconds, args.repeats)
         print(
             f"{grid:>5} {r['nflexvert']:>6.0f} {r['bare_steps_per_s']:>13.0f} "
             f"{r['bare_rtf']:>9.2f} {r['platform_steps_per_s']:>17.0f} "
