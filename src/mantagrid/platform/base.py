@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import TracebackType
 from typing import Any
@@ -315,14 +315,3 @@ def commands_from_mapping(
         layout.actuator_xy(actuator)  # raises for an unknown actuator
         commands[actuator] = height
     return commands
-
-
-def scene_of(*placed: PlacedObject | Sequence[PlacedObject], seed: int = 0) -> Scene:
-    """Convenience: ``scene_of(PlacedObject(...), PlacedObject(...), seed=1)``."""
-    flat: list[PlacedObject] = []
-    for item in placed:
-        if isinstance(item, PlacedObject):
-            flat.append(item)
-        else:
-            flat.extend(item)
-    return Scene(objects=tuple(flat), seed=seed)

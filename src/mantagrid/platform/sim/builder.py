@@ -101,7 +101,6 @@ class BuiltModel:
     object_qpos: np.ndarray  # (n_objects,) start address of each free joint in qpos
     object_dof: np.ndarray
     object_body: np.ndarray
-    flex_vertex_of_grid: np.ndarray  # flex vertex index of each grid vertex (row-major)
 
     @property
     def sizes(self) -> dict[str, int]:
@@ -288,7 +287,6 @@ def build_model(
         object_qpos.append(int(joint.qposadr[0]))
         object_dof.append(int(joint.dofadr[0]))
         object_body.append(int(model.body(object_body_name(obj.name)).id))
-    flex_vertex_of_grid = np.arange(grid.n_vertices)
     return BuiltModel(
         model=model,
         layout=layout,
@@ -301,5 +299,4 @@ def build_model(
         object_qpos=np.array(object_qpos, dtype=int),
         object_dof=np.array(object_dof, dtype=int),
         object_body=np.array(object_body, dtype=int),
-        flex_vertex_of_grid=flex_vertex_of_grid,
     )

@@ -15,7 +15,6 @@ own rate (default 120 Hz). The backend reports what it detects, and hides nothin
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from typing import Any
 
 import mujoco
@@ -335,8 +334,3 @@ class SimPlatform(Platform):
             applied_commands=self._applied.copy(),
             events=events,
         )
-
-
-def tracked_positions(observation: Observation) -> Mapping[str, FloatArray]:
-    """{name: xyz} of the tracked poses in an observation."""
-    return {name: pose.position for name, pose in observation.objects.items()}
