@@ -6,13 +6,21 @@ status 2; nothing prints a traceback for bad input.
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
+from mantagrid.commands import register_all
+from mantagrid.commands.common import (
+    GridOption,
+    JsonOption,
+    PitchOption,
+    parse_point,
+    parse_route,
+    print_json,
+)
 from mantagrid.errors import MantagridError
 
 app = typer.Typer(
@@ -22,14 +30,6 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-
-GridOption = Annotated[str, typer.Option("--grid", help="modules as ROWSxCOLS, e.g. 2x2")]
-PitchOption = Annotated[float, typer.Option("--pitch", help="actuator spacing in metres")]
-JsonOption = Annotated[bool, typer.Option("--json", help="print JSON instead of a table")]
-
-
-def _print_json(payload: Any) -> None:
-    typer.echo(json.dumps(payload, indent=2))
 
 
 @app.command()
@@ -46,15 +46,15 @@ def layout(
 
     lay = Layout.from_grid(grid, pitch_m=pitch)
     if point is not None:
-        x, y = _parse_point(point)
+        x, y = parse_point(point)
         module = lay.module_of(x, y)
         if as_json:
-            _print_json({"x": x, "y": y, "module": module})
+            print_json({"x": x, "y": y, "module": module})
         else:
             typer.echo(f"M{module}")
         return
     if as_json:
-        _print_json(lay.to_dict())
+        print_json(lay.to_dict())
         return
     from rich.console import Console
     from rich.table import Table
@@ -84,7 +84,7 @@ def objects(as_json: JsonOption = False) -> None:
     from mantagrid.objects import CATALOGUE
 
     if as_json:
-        _print_json([spec.to_dict() for spec in CATALOGUE.values()])
+        print_json([spec.to_dict() for spec in CATALOGUE.values()])
         return
     from rich.console import Console
     from rich.table import Table
@@ -131,7 +131,7 @@ def model(
         xml.write_text(spec.to_xml())
     sizes = built.sizes
     if as_json:
-        _print_json({"grid": lay.grid, **sizes})
+        print_json({"grid": lay.grid, **sizes})
     else:
         typer.echo(", ".join(f"{k}={v}" for k, v in sizes.items()))
 
@@ -160,7 +160,7 @@ def demo(
 
     lay = Layout.from_grid(grid)
     spec = resolve_object(obj)
-    modules = _parse_route(route) if route is not None else None
+    modules = parse_route(route) if route is not None else None
     options = DemoOptions(
         layout=lay,
         obj=spec,
@@ -177,7 +177,7 @@ def demo(
         render = platform.render if video else None
         result, run_dir = run_demo_job(platform, options, render=render)
     if as_json:
-        _print_json({**result.to_dict(), "run_dir": str(run_dir)})
+        print_json({**result.to_dict(), "run_dir": str(run_dir)})
     else:
         x, y, z = result.final_position
         typer.echo("modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited))
@@ -191,28 +191,7 @@ def demo(
         raise typer.Exit(1)
 
 
-def _parse_point(text: str) -> tuple[float, float]:
-    import math
-
-    from mantagrid.errors import ConfigError
-
-    parts = text.split(",")
-    try:
-        x, y = (float(part) for part in parts)
-    except ValueError:
-        raise ConfigError(f"bad point {text!r}: expected X,Y in metres, e.g. 0.25,-0.1") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise ConfigError(f"bad point {text!r}: coordinates must be finite")
-    return x, y
-
-
-def _parse_route(text: str) -> list[int]:
-    from mantagrid.errors import ConfigError
-
-    try:
-        return [int(part.strip().lstrip("Mm")) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise ConfigError(f"bad route {text!r}: expected module ids such as 0,1,3") from None
+register_all(app)
 
 
 def main() -> None:

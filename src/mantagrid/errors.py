@@ -55,6 +55,58 @@ class RunFolderError(MantagridError):
     """A run folder cannot be written or read."""
 
 
+class PlanningError(MantagridError):
+    """The multi-object planner cannot produce a plan (see the subclasses)."""
+
+
+class PlanRequestError(PlanningError, ConfigError):
+    """A planning request is ill-posed: a target outside the grid, two targets in one module."""
+
+
+class InfeasiblePlanError(PlanningError):
+    """No conflict-free plan exists (or none was found within the search limits)."""
+
+
+class ControlError(MantagridError):
+    """A controller was configured or used wrongly (bad gains, a point outside its module)."""
+
+
+class HardwareError(PlatformError):
+    """Something went wrong talking to the real platform (boards, serial, mocap)."""
+
+
+class SerialProtocolError(HardwareError):
+    """A serial frame is malformed: bad checksum, unknown command, truncated, out of sequence."""
+
+
+class BoardError(HardwareError):
+    """An actuator board misbehaves: wrong identity, reported fault, refused command."""
+
+
+class BoardDisconnectedError(BoardError):
+    """An actuator board stopped answering or its port disappeared."""
+
+
+class StalledActuatorError(BoardError):
+    """An actuator's encoder does not follow its command."""
+
+
+class HardwareConfigError(ConfigError):
+    """A hardware YAML (boards, calibration, mocap ids) is malformed or inconsistent."""
+
+
+class MocapError(HardwareError):
+    """The motion-capture link failed: no server, stale frames, a lost rigid body."""
+
+
+class NatNetDecodeError(MocapError, ValueError):
+    """A NatNet packet is malformed or truncated, or of an unsupported version."""
+
+
+class ExperimentError(MantagridError):
+    """An experiment name or option is unknown, or an experiment could not complete."""
+
+
 def require_extra(module: str, extra: str) -> None:
     """Raise :class:`MissingExtraError` naming the install command if ``module`` is missing."""
     import importlib.util

@@ -1,0 +1,40 @@
+"""Option types and argument parsers shared by the ``mantagrid`` sub-commands."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Annotated, Any
+
+import typer
+
+from mantagrid.errors import ConfigError
+
+GridOption = Annotated[str, typer.Option("--grid", help="modules as ROWSxCOLS, e.g. 2x2")]
+PitchOption = Annotated[float, typer.Option("--pitch", help="actuator spacing in metres")]
+JsonOption = Annotated[bool, typer.Option("--json", help="print JSON instead of a table")]
+
+
+def print_json(payload: Any) -> None:
+    """Print ``payload`` as indented JSON on stdout."""
+    typer.echo(json.dumps(payload, indent=2))
+
+
+def parse_point(text: str) -> tuple[float, float]:
+    """Parse ``X,Y`` in metres; :class:`ConfigError` on anything else."""
+    parts = text.split(",")
+    try:
+        x, y = (float(part) for part in parts)
+    except ValueError:
+        raise ConfigError(f"bad point {text!r}: expected X,Y in metres, e.g. 0.25,-0.1") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ConfigError(f"bad point {text!r}: coordinates must be finite")
+    return x, y
+
+
+def parse_route(text: str) -> list[int]:
+    """Parse a module list such as ``0,1,3`` or ``M0,M1,M3``."""
+    try:
+        return [int(part.strip().lstrip("Mm")) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise ConfigError(f"bad route {text!r}: expected module ids such as 0,1,3") from None

@@ -1,0 +1,1 @@
+"""The real platform: actuator boards over serial and OptiTrack tracking over NatNet."""
