@@ -18,7 +18,6 @@ from mantagrid.commands.common import (
     JsonOption,
     PitchOption,
     parse_point,
-    parse_route,
     print_json,
 )
 from mantagrid.errors import MantagridError
@@ -134,61 +133,6 @@ def model(
         print_json({"grid": lay.grid, **sizes})
     else:
         typer.echo(", ".join(f"{k}={v}" for k, v in sizes.items()))
-
-
-@app.command()
-def demo(
-    grid: GridOption = "2x2",
-    obj: Annotated[str, typer.Option("--object", help="object name or spec")] = "sphere",
-    route: Annotated[
-        str | None,
-        typer.Option("--route", help="modules to visit, e.g. 0,1,3 (default M0->M1->M3)"),
-    ] = None,
-    seed: Annotated[int, typer.Option("--seed", help="tracker noise / dropout seed")] = 0,
-    runs_dir: Annotated[Path, typer.Option("--runs-dir", help="where run folders go")] = Path(
-        "runs"
-    ),
-    video: Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")] = False,
-    as_json: JsonOption = False,
-) -> None:
-    """The main job: simulate the paper's passing rule moving an object M0 -> M1 -> M3."""
-    from mantagrid.control.passing import timed_schedule_for
-    from mantagrid.layout import Layout
-    from mantagrid.objects import resolve_object
-    from mantagrid.platform.sim import SimPlatform
-    from mantagrid.runtime.demo_job import DemoOptions, run_demo_job
-
-    lay = Layout.from_grid(grid)
-    spec = resolve_object(obj)
-    modules = parse_route(route) if route is not None else None
-    options = DemoOptions(
-        layout=lay,
-        obj=spec,
-        route=modules,
-        schedule=timed_schedule_for(spec.name),
-        seed=seed,
-        runs_dir=runs_dir,
-        video=video,
-        show_progress=not as_json,
-    )
-    options.resolved_route()  # bad routes fail before the simulation is built
-    platform = SimPlatform(lay)
-    with platform:
-        render = platform.render if video else None
-        result, run_dir = run_demo_job(platform, options, render=render)
-    if as_json:
-        print_json({**result.to_dict(), "run_dir": str(run_dir)})
-    else:
-        x, y, z = result.final_position
-        typer.echo("modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited))
-        typer.echo(f"final position: x={x:+.3f} m, y={y:+.3f} m, z={z:.3f} m")
-        typer.echo(
-            f"{'success' if result.success else 'FAILED'}: planned route "
-            + " -> ".join(f"M{m}" for m in result.route)
-        )
-        typer.echo(f"run folder: {run_dir}")
-    if not result.success:
-        raise typer.Exit(1)
 
 
 register_all(app)

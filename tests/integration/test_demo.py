@@ -1,4 +1,4 @@
-"""The main job end to end: the CLI demo on the simulation, and the job on the mock backend."""
+"""The main job end to end: ``mantagrid demo`` on the simulation, and the reach job on the mock."""
 
 from __future__ import annotations
 
@@ -10,16 +10,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mantagrid.control.passing import PassingSchedule
 from mantagrid.layout import Layout
 from mantagrid.logs import object_track, read_events, read_metadata, read_trajectory
 from mantagrid.objects import get_object
 from mantagrid.platform.mock import MockPlatform
-from mantagrid.runtime.demo_job import DemoOptions, run_demo_job
+from mantagrid.runtime.reach import ReachConfig, ReachTask
+from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
 
 
 @pytest.mark.sim
-def test_cli_demo_passes_the_sphere_m0_m1_m3(tmp_path: Path) -> None:
+def test_cli_demo_reaches_the_target_in_m3(tmp_path: Path) -> None:
     result = subprocess.run(
         [sys.executable, "-m", "mantagrid.cli", "demo", "--json", "--runs-dir", str(tmp_path)],
         capture_output=True,
@@ -29,10 +29,20 @@ def test_cli_demo_passes_the_sphere_m0_m1_m3(tmp_path: Path) -> None:
     )
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
-    assert report["success"] is True
+    assert set(report) == {
+        "success",
+        "final_error_m",
+        "time_s",
+        "modules_visited",
+        "transfers",
+        "retries",
+        "outcome",
+        "run_dir",
+    }
+    assert report["success"] is True and report["outcome"] == "reached"
     assert report["modules_visited"] == [0, 1, 3]
-    x, y, _ = report["final_position_m"]
-    assert Layout(2, 2).module_at(x, y) == 3
+    assert report["transfers"] == 2
+    assert report["final_error_m"] < 0.03
     run_dir = Path(report["run_dir"])
     for name in ("config.yaml", "metadata.json", "events.jsonl", "summary.json"):
         assert (run_dir / name).is_file(), name
@@ -40,36 +50,36 @@ def test_cli_demo_passes_the_sphere_m0_m1_m3(tmp_path: Path) -> None:
         assert (run_dir / name).stat().st_size > 10_000, name
     table = read_trajectory(run_dir)
     track = object_track(table, "sphere")
-    # the logged trajectory starts in M0 and ends where the report says
-    assert Layout(2, 2).module_at(*track[0]) == 0
-    np.testing.assert_allclose(track[-1], [x, y], atol=1e-9)
-    assert read_metadata(run_dir)["status"] == "completed"
-    hops = [e for e in read_events(run_dir) if e["kind"] == "hop_end"]
-    assert [h["reached"] for h in hops] == [True, True]
-
-
-def test_demo_job_on_the_mock_writes_a_complete_run_folder(tmp_path: Path) -> None:
     layout = Layout(2, 2)
-    options = DemoOptions(
-        layout=layout,
-        obj=get_object("puck"),
-        schedule=PassingSchedule(h_raise_m=0.05, t_raise_s=0.6, t_settle_s=1.0),
-        runs_dir=tmp_path,
-        show_progress=False,
+    assert layout.module_at(*track[0][:2]) == 0
+    summary = json.loads((run_dir / "summary.json").read_text())
+    target = np.array(summary["target"])
+    # the logged trajectory ends where the report says: within the threshold of the target
+    assert np.hypot(*(track[-1][:2] - target)) == pytest.approx(report["final_error_m"], abs=0.01)
+    assert read_metadata(run_dir)["status"] == "completed"
+    kinds = [e["kind"] for e in read_events(run_dir)]
+    assert kinds.count("pass_end") == 2 and "reached" in kinds
+
+
+def test_reach_job_on_the_mock_writes_a_complete_run_folder(tmp_path: Path) -> None:
+    """The rigid mock surface has no sag to hold an object, so the pass overshoots and the
+    object is lost off the platform: a failure outcome, recorded, not a crash."""
+    layout = Layout(2, 2)
+    task = ReachTask(get_object("puck"), layout.module_center(0), (0.3, -0.2))
+    options = ReachJobOptions(
+        task=task, config=ReachConfig(timeout_s=20), runs_dir=tmp_path, show_progress=False
     )
     with MockPlatform(layout) as platform:
-        result, run_dir = run_demo_job(platform, options)
+        result, run_dir = run_reach_job(platform, options)
     assert run_dir.parent == tmp_path
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["route"] == [0, 1, 3]
-    assert summary["success"] == result.success
+    assert summary["outcome"] == result.outcome == "lost"
+    assert summary["success"] is False
+    events = read_events(run_dir)
+    kinds = [e["kind"] for e in events]
+    assert kinds[0] == "route" and "object_off_platform" in kinds and "lost" in kinds
     table = read_trajectory(run_dir)
-    # one row at reset plus one per control step of every hop tried (a failed hop ends it)
-    hops = summary["hops"]
-    assert 1 <= len(hops) <= 2
-    assert len(hops) == 2 or not hops[0]["reached"]
-    assert table.num_rows == 1 + len(hops) * (6 + 10)
-    commanded = table.column("cmd.a0").to_numpy()
-    assert commanded.max() == pytest.approx(0.05)  # A0 is raised while passing M0 -> M1
+    assert table.num_rows >= 10
+    assert (run_dir / "trajectory.png").stat().st_size > 10_000
     config = (run_dir / "config.yaml").read_text()
-    assert "MockPlatform" in config and "h_raise_m" in config
+    assert "MockPlatform" in config and "closed-loop" in config

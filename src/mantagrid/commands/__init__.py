@@ -12,7 +12,7 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = ("reach",)
 
 
 def register_all(app: typer.Typer) -> None:

@@ -1,0 +1,200 @@
+"""``mantagrid reach`` (one object to one target) and ``mantagrid demo`` (the main job)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from mantagrid.commands.common import GridOption, JsonOption, parse_point, print_json
+
+ObjectOption = Annotated[str, typer.Option("--object", help="catalogue name or object spec")]
+ModeOption = Annotated[
+    str, typer.Option("--mode", help="passing mode: timed (the paper's) or closed-loop (ours)")
+]
+DirectionOption = Annotated[
+    str, typer.Option("--direction", help="where objects cross a boundary: center, left, right")
+]
+SeedOption = Annotated[int, typer.Option("--seed", help="seed of tracker noise and dither")]
+TimeoutOption = Annotated[float, typer.Option("--timeout-s", help="give up after this (sim) time")]
+RunsOption = Annotated[Path, typer.Option("--runs-dir", help="where run folders go")]
+VideoOption = Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")]
+BackendOption = Annotated[str, typer.Option("--backend", help="sim, mock, or hardware")]
+ConfigOption = Annotated[
+    Path | None, typer.Option("--config", help="backend config file (hardware YAML)")
+]
+
+
+def _run(
+    *,
+    grid: str,
+    obj: str,
+    start: str | None,
+    target: str | None,
+    mode: str,
+    direction: str,
+    seed: int,
+    timeout_s: float,
+    threshold_m: float,
+    runs_dir: Path,
+    video: bool,
+    as_json: bool,
+    backend: str,
+    config: Path | None,
+    name: str,
+    default_target: bool,
+) -> None:
+    from mantagrid.errors import ConfigError
+    from mantagrid.layout import Layout
+    from mantagrid.objects import resolve_object
+    from mantagrid.platform.registry import create_platform
+    from mantagrid.runtime.reach import ReachConfig, ReachTask
+    from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
+
+    layout = Layout.from_grid(grid)
+    spec = resolve_object(obj)
+    start_xy = parse_point(start) if start is not None else layout.module_center(0)
+    if target is not None:
+        target_xy = parse_point(target)
+    elif default_target:
+        target_xy = demo_target(layout)
+    else:
+        raise ConfigError("give a target with --target X,Y")
+    from mantagrid.errors import PointOutsideError
+
+    for what, (x, y) in (("start", start_xy), ("target", target_xy)):
+        try:
+            layout.module_of(x, y)
+        except PointOutsideError as err:
+            raise PointOutsideError(f"--{what}: {err}") from None
+    reach_config = ReachConfig(
+        mode=mode,  # type: ignore[arg-type]  # validated by ReachConfig
+        direction=direction,  # type: ignore[arg-type]
+        timeout_s=timeout_s,
+        threshold_m=threshold_m,
+    )
+    options = ReachJobOptions(
+        task=ReachTask(spec, start_xy, target_xy),
+        config=reach_config,
+        seed=seed,
+        runs_dir=runs_dir,
+        name=f"{name}-{spec.name}",
+        video=video,
+        show_progress=not as_json,
+    )
+    platform = create_platform(backend, layout, {"config": config})
+    with platform:
+        render = getattr(platform, "render", None) if video else None
+        result, run_dir = run_reach_job(platform, options, render=render)
+    report: dict[str, Any] = {
+        "success": result.success,
+        "final_error_m": result.final_error_m,
+        "time_s": result.time_s,
+        "modules_visited": result.modules_visited,
+        "transfers": result.transfers,
+        "retries": result.retries,
+        "outcome": result.outcome,
+        "run_dir": str(run_dir),
+    }
+    if as_json:
+        print_json(report)
+    else:
+        error = "n/a" if result.final_error_m is None else f"{result.final_error_m:.4f} m"
+        typer.echo("modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited))
+        typer.echo(
+            f"{'reached' if result.success else 'FAILED (' + result.outcome + ')'}: "
+            f"final error {error} after {result.time_s:.1f} s simulated, "
+            f"{result.transfers} transfer(s), {result.retries} retry(ies)"
+        )
+        typer.echo(f"run folder: {run_dir}")
+    if not result.success:
+        raise typer.Exit(1)
+
+
+def demo_target(layout: object) -> tuple[float, float]:
+    """The demo's target: off-centre in the module right of and below M0 (M3 on 2x2)."""
+    from mantagrid.errors import ConfigError
+    from mantagrid.layout import Layout
+
+    assert isinstance(layout, Layout)
+    if layout.rows < 2 or layout.cols < 2:
+        raise ConfigError(
+            f"the demo needs at least a 2x2 grid (it crosses two boundaries), got {layout.grid}"
+        )
+    cx, cy = layout.module_center(1 + layout.cols)
+    return (cx + 0.05 * layout.pitch_m / 0.5, cy - 0.05 * layout.pitch_m / 0.5)
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def reach(
+        grid: GridOption = "2x2",
+        obj: ObjectOption = "sphere",
+        start: Annotated[
+            str | None, typer.Option("--start", help="X,Y in metres (default: M0's centre)")
+        ] = None,
+        target: Annotated[str | None, typer.Option("--target", help="X,Y in metres")] = None,
+        mode: ModeOption = "closed-loop",
+        direction: DirectionOption = "center",
+        seed: SeedOption = 0,
+        timeout_s: TimeoutOption = 90.0,
+        threshold_m: Annotated[
+            float, typer.Option("--threshold", help="success radius in metres")
+        ] = 0.03,
+        runs_dir: RunsOption = Path("runs"),
+        video: VideoOption = False,
+        as_json: JsonOption = False,
+        backend: BackendOption = "sim",
+        config: ConfigOption = None,
+    ) -> None:
+        """Move one object to a target point: route, pass hop by hop, position control."""
+        _run(
+            grid=grid,
+            obj=obj,
+            start=start,
+            target=target,
+            mode=mode,
+            direction=direction,
+            seed=seed,
+            timeout_s=timeout_s,
+            threshold_m=threshold_m,
+            runs_dir=runs_dir,
+            video=video,
+            as_json=as_json,
+            backend=backend,
+            config=config,
+            name="reach",
+            default_target=False,
+        )
+
+    @app.command()
+    def demo(
+        grid: GridOption = "2x2",
+        obj: ObjectOption = "sphere",
+        mode: ModeOption = "closed-loop",
+        seed: SeedOption = 0,
+        runs_dir: RunsOption = Path("runs"),
+        video: VideoOption = False,
+        as_json: JsonOption = False,
+    ) -> None:
+        """The main job: a reach task on the simulated platform, from M0's centre across two
+        boundaries to a target in the diagonal module (M3 on 2x2), written to a run folder."""
+        _run(
+            grid=grid,
+            obj=obj,
+            start=None,
+            target=None,
+            mode=mode,
+            direction="center",
+            seed=seed,
+            timeout_s=90.0,
+            threshold_m=0.03,
+            runs_dir=runs_dir,
+            video=video,
+            as_json=as_json,
+            backend="sim",
+            config=None,
+            name="demo",
+            default_target=True,
+        )

@@ -1,0 +1,256 @@
+"""Geometric PID position control of one object inside one module (paper §III-B).
+
+At each control step (10 Hz) the error between the target and the object, in the module's
+own frame, goes through a PID per axis that gives two tilt angles ``θ_zx`` and ``θ_zy``.
+They define the surface normal and a plane through ``r0 = (0, 0, z0)``::
+
+    n   = (sin θ_zx, sin θ_zy, cos θ_zx)
+    z_i = (z0 n_z − n_x x_i − n_y y_i) / n_z
+    a_i = (z0 − z_i) + α δ_i,   δ_i ~ U(−1, 1)
+
+where ``(x_i, y_i)`` are the module's four actuators relative to its centre and ``a_i`` are
+the commands (metres from the rest height), clipped to the stroke. These are the paper's
+equations as written (its ``n`` is not normalised and uses ``cos θ_zx`` for ``n_z``); note
+that ``z0`` cancels: ``a_i = (n_x x_i + n_y y_i) / n_z``.
+
+Sign. The paper leaves it implicit. A positive ``θ_zx`` raises the actuators at positive
+``x_i``, so the surface falls towards −x and an object accelerates towards −x. To drive the
+object towards the target the tilt is therefore the *negative* of the PID output on the error
+``e = p_d − p``: ``θ = −(K_p e + K_i ∫e dt + K_d d(e)/dt)``.
+
+Control-engineering details the paper does not spell out:
+
+* derivative on the measurement (not the error), so a new target gives no derivative kick,
+  through a first-order low-pass filter (time constant ``derivative_filter_s``);
+* anti-windup by conditional integration: the integral stops growing while the output is
+  saturated in the direction the error pushes it, and it is clamped to ``integral_limit_rad``;
+* the tilt is limited to ``max_tilt_rad`` per axis before the plane is formed, and the
+  commands are clipped to the stroke afterwards (with the dither inside the clip).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mantagrid.errors import ControlError
+from mantagrid.layout import Layout
+
+Z0_M = 1.5
+"""The paper's reference height of the plane."""
+
+
+@dataclass(frozen=True)
+class PositionGains:
+    """PID gains and limits of the position controller for one object class.
+
+    Units: ``kp`` rad per metre of error, ``ki`` rad per metre·second, ``kd`` rad per metre/s.
+    """
+
+    kp: float = 1.2
+    ki: float = 0.6
+    kd: float = 0.8
+    max_tilt_rad: float = math.radians(20.0)
+    integral_limit_rad: float = math.radians(15.0)
+    derivative_filter_s: float = 0.2
+    dither_m: float = 0.002
+    """α: amplitude of the uniform dither added to every command."""
+    max_tilt_rate_rad_s: float = math.radians(60.0)
+    """Slew limit of each tilt angle, so a breakaway does not meet a sudden steep slope."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "kp",
+            "ki",
+            "kd",
+            "integral_limit_rad",
+            "derivative_filter_s",
+            "dither_m",
+            "max_tilt_rate_rad_s",
+        ):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ControlError(f"position gain {name}={value!r} must be finite and >= 0")
+        if not (math.isfinite(self.max_tilt_rad) and 0.0 < self.max_tilt_rad < math.pi / 2):
+            raise ControlError(f"max_tilt_rad={self.max_tilt_rad!r} must be in (0, pi/2) radians")
+
+    def to_dict(self) -> dict[str, float]:
+        return {
+            "kp": self.kp,
+            "ki": self.ki,
+            "kd": self.kd,
+            "max_tilt_rad": self.max_tilt_rad,
+            "integral_limit_rad": self.integral_limit_rad,
+            "derivative_filter_s": self.derivative_filter_s,
+            "dither_m": self.dither_m,
+            "max_tilt_rate_rad_s": self.max_tilt_rate_rad_s,
+        }
+
+
+# Defaults per object class, tuned on the simulated 2x2 fabric (docs/control.md). Objects that
+# roll (sphere, apple, egg, lying cylinder) need less tilt and more damping than objects that
+# slide (cube, puck, dice), which must overcome static friction first.
+_ROLLING = PositionGains()
+_SLIDING = PositionGains(kp=1.4, ki=0.8, kd=0.8, max_tilt_rad=math.radians(18.0))
+DEFAULT_GAINS: Mapping[str, PositionGains] = {
+    "sphere": _ROLLING,
+    "apple": _ROLLING,
+    "egg": _ROLLING,
+    "cylinder": _ROLLING,
+    "cube": _SLIDING,
+    "puck": _SLIDING,
+    "dice": _SLIDING,
+}
+
+
+def gains_for(object_name: str) -> PositionGains:
+    """The default gains of a catalogue object (the sphere's for unknown objects)."""
+    return DEFAULT_GAINS.get(object_name, _ROLLING)
+
+
+def plane_normal(theta_zx: float, theta_zy: float) -> tuple[float, float, float]:
+    """The paper's (unnormalised) surface normal for two tilt angles."""
+    return (math.sin(theta_zx), math.sin(theta_zy), math.cos(theta_zx))
+
+
+def plane_heights(
+    theta_zx: float, theta_zy: float, corners_xy: NDArray[np.float64], z0_m: float = Z0_M
+) -> NDArray[np.float64]:
+    """Heights ``z_i`` of the plane at the corner points (module frame), paper eq. (3)."""
+    n_x, n_y, n_z = plane_normal(theta_zx, theta_zy)
+    xy = np.asarray(corners_xy, dtype=float).reshape(-1, 2)
+    return (z0_m * n_z - n_x * xy[:, 0] - n_y * xy[:, 1]) / n_z
+
+
+def tilt_commands(
+    theta_zx: float,
+    theta_zy: float,
+    corners_xy: NDArray[np.float64],
+    z0_m: float = Z0_M,
+) -> NDArray[np.float64]:
+    """Noise-free commands ``a_i = z0 − z_i`` for the corners (metres from rest)."""
+    return z0_m - plane_heights(theta_zx, theta_zy, corners_xy, z0_m)
+
+
+@dataclass
+class _AxisState:
+    integral: float = 0.0
+    filtered_derivative: float = 0.0
+    last_output: float = 0.0
+    last_measurement: float | None = None
+
+
+@dataclass
+class PositionStep:
+    """What one controller step decided (for logs and tests)."""
+
+    commands: dict[int, float]
+    """Actuator id → command (metres from rest), dither and clipping included."""
+    theta_zx: float
+    theta_zy: float
+    error_xy: tuple[float, float]
+    saturated: bool
+
+
+@dataclass
+class PositionController:
+    """PID position control of one module's four actuators.
+
+    ``step`` takes the object's and the target's platform-frame xy and returns the commands
+    of the module's actuators only (the caller keeps every other actuator as it was).
+    """
+
+    layout: Layout
+    module: int
+    gains: PositionGains = field(default_factory=PositionGains)
+    period_s: float = 0.1
+    stroke_m: tuple[float, float] = (-0.2, 0.2)
+    z0_m: float = Z0_M
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        self.layout.module_rc(self.module)  # raises for an unknown module
+        if not (math.isfinite(self.period_s) and self.period_s > 0.0):
+            raise ControlError(f"control period {self.period_s!r} s must be positive")
+        low, high = self.stroke_m
+        if not low < 0.0 < high:
+            raise ControlError(f"stroke {self.stroke_m!r} must satisfy lower < 0 < upper")
+        self.actuators: tuple[int, ...] = self.layout.actuators_of(self.module)
+        cx, cy = self.layout.module_center(self.module)
+        self.corners_xy = np.array(
+            [(x - cx, y - cy) for x, y in (self.layout.actuator_xy(a) for a in self.actuators)]
+        )
+        self._rng = np.random.default_rng(self.seed)
+        self._axes = (_AxisState(), _AxisState())
+
+    def reset(self) -> None:
+        """Forget the integral and derivative state (for instance after a hand-over)."""
+        self._axes = (_AxisState(), _AxisState())
+
+    def with_gains(self, gains: PositionGains) -> PositionController:
+        return replace(self, gains=gains)
+
+    def tilt(
+        self, position_xy: tuple[float, float], target_xy: tuple[float, float]
+    ) -> tuple[float, float, bool]:
+        """Advance the PID one period; return ``(θ_zx, θ_zy, saturated)``."""
+        g = self.gains
+        dt = self.period_s
+        alpha = dt / (g.derivative_filter_s + dt) if g.derivative_filter_s > 0 else 1.0
+        thetas = []
+        saturated = False
+        for axis, state in enumerate(self._axes):
+            measurement = float(position_xy[axis])
+            error = float(target_xy[axis]) - measurement
+            if state.last_measurement is None:
+                rate = 0.0
+            else:
+                rate = (measurement - state.last_measurement) / dt
+            state.last_measurement = measurement
+            state.filtered_derivative += alpha * (rate - state.filtered_derivative)
+            # derivative on the measurement: d(e)/dt = −d(p)/dt for a fixed target
+            unsaturated = g.kp * error + g.ki * state.integral - g.kd * state.filtered_derivative
+            candidate = state.integral + error * dt
+            pushes_further = (unsaturated > g.max_tilt_rad and error > 0) or (
+                unsaturated < -g.max_tilt_rad and error < 0
+            )
+            if not pushes_further:
+                state.integral = candidate
+            if g.ki > 0:
+                limit = g.integral_limit_rad / g.ki
+                state.integral = min(max(state.integral, -limit), limit)
+            output = g.kp * error + g.ki * state.integral - g.kd * state.filtered_derivative
+            if abs(output) > g.max_tilt_rad:
+                saturated = True
+                output = math.copysign(g.max_tilt_rad, output)
+            max_change = g.max_tilt_rate_rad_s * dt
+            output = min(
+                state.last_output + max_change, max(state.last_output - max_change, output)
+            )
+            state.last_output = output
+            thetas.append(-output)
+        return thetas[0], thetas[1], saturated
+
+    def step(
+        self, position_xy: tuple[float, float], target_xy: tuple[float, float]
+    ) -> PositionStep:
+        """One control step: PID → tilt → plane → dithered, clipped commands."""
+        theta_zx, theta_zy, saturated = self.tilt(position_xy, target_xy)
+        raw = tilt_commands(theta_zx, theta_zy, self.corners_xy, self.z0_m)
+        noise = self.gains.dither_m * self._rng.uniform(-1.0, 1.0, size=raw.shape)
+        low, high = self.stroke_m
+        commands = np.clip(raw + noise, low, high)
+        return PositionStep(
+            commands={a: float(c) for a, c in zip(self.actuators, commands, strict=True)},
+            theta_zx=theta_zx,
+            theta_zy=theta_zy,
+            error_xy=(
+                float(target_xy[0]) - float(position_xy[0]),
+                float(target_xy[1]) - float(position_xy[1]),
+            ),
+            saturated=saturated,
+        )

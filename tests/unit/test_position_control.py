@@ -1,0 +1,209 @@
+"""The geometric PID position controller, checked against first principles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mantagrid.control.position import (
+    DEFAULT_GAINS,
+    Z0_M,
+    PositionController,
+    PositionGains,
+    gains_for,
+    plane_normal,
+    tilt_commands,
+)
+from mantagrid.errors import ControlError
+from mantagrid.layout import Layout
+from mantagrid.objects import CATALOGUE
+
+NO_DITHER = PositionGains(dither_m=0.0)
+angles = st.floats(min_value=-0.6, max_value=0.6)
+
+
+def _corners(layout: Layout, module: int) -> np.ndarray:
+    cx, cy = layout.module_center(module)
+    return np.array(
+        [(x - cx, y - cy) for x, y in (layout.actuator_xy(a) for a in layout.actuators_of(module))]
+    )
+
+
+def _fit_plane(xy: np.ndarray, z: np.ndarray) -> tuple[float, float, float]:
+    """Least-squares plane z = gx x + gy y + c through the points."""
+    design = np.column_stack([xy[:, 0], xy[:, 1], np.ones(len(xy))])
+    (gx, gy, c), *_ = np.linalg.lstsq(design, z, rcond=None)
+    return float(gx), float(gy), float(c)
+
+
+@given(theta_zx=angles, theta_zy=angles)
+def test_commanded_heights_lie_on_the_plane(theta_zx: float, theta_zy: float) -> None:
+    layout = Layout.from_grid("2x2")
+    corners = _corners(layout, 3)
+    commands = tilt_commands(theta_zx, theta_zy, corners)
+    n = np.array(plane_normal(theta_zx, theta_zy))
+    for (x, y), a in zip(corners, commands, strict=True):
+        # the actuator top (x, y, z0 - a) satisfies n . (r - r0) = 0 with r0 = (0, 0, z0)
+        point = np.array([x, y, Z0_M - a]) - np.array([0.0, 0.0, Z0_M])
+        assert abs(float(n @ point)) < 1e-12
+    # and the four commands are coplanar (a plane through four points has zero residual)
+    gx, gy, c = _fit_plane(corners, commands)
+    assert np.allclose(corners @ np.array([gx, gy]) + c, commands, atol=1e-12)
+
+
+def test_level_plane_gives_zero_commands() -> None:
+    layout = Layout.from_grid("1x1")
+    assert np.allclose(tilt_commands(0.0, 0.0, _corners(layout, 0)), 0.0)
+
+
+def test_z0_cancels_out() -> None:
+    layout = Layout.from_grid("1x1")
+    corners = _corners(layout, 0)
+    a = tilt_commands(0.2, -0.1, corners, z0_m=1.5)
+    b = tilt_commands(0.2, -0.1, corners, z0_m=0.3)
+    assert np.allclose(a, b)
+
+
+@settings(max_examples=200)
+@given(
+    px=st.floats(-0.2, 0.2),
+    py=st.floats(-0.2, 0.2),
+    tx=st.floats(-0.2, 0.2),
+    ty=st.floats(-0.2, 0.2),
+    module=st.integers(0, 8),
+)
+def test_tilt_accelerates_the_object_towards_the_target(
+    px: float, py: float, tx: float, ty: float, module: int
+) -> None:
+    """On a rigid plane through the commanded actuator tops, gravity pulls the object
+    (acceleration −g ∇h) towards the target."""
+    layout = Layout.from_grid("3x3")
+    cx, cy = layout.module_center(module)
+    position, target = (cx + px, cy + py), (cx + tx, cy + ty)
+    if math.hypot(tx - px, ty - py) < 1e-3:
+        return
+    controller = PositionController(layout, module, NO_DITHER)
+    step = controller.step(position, target)
+    corners = controller.corners_xy
+    heights = np.array([step.commands[a] for a in controller.actuators])
+    gx, gy, _ = _fit_plane(corners, heights)
+    acceleration = -9.81 * np.array([gx, gy])
+    assert float(acceleration @ np.array([tx - px, ty - py])) > 0.0
+
+
+def test_only_the_modules_own_actuators_are_commanded() -> None:
+    layout = Layout.from_grid("3x3")
+    controller = PositionController(layout, 4, NO_DITHER)
+    step = controller.step((0.0, 0.0), (0.1, 0.1))
+    assert set(step.commands) == set(layout.actuators_of(4))
+
+
+@settings(max_examples=100)
+@given(
+    dither=st.floats(0.0, 0.05),
+    px=st.floats(-1.0, 1.0),
+    py=st.floats(-1.0, 1.0),
+    seed=st.integers(0, 1000),
+)
+def test_commands_respect_stroke_and_dither_bounds(
+    dither: float, px: float, py: float, seed: int
+) -> None:
+    layout = Layout.from_grid("2x2")
+    gains = PositionGains(dither_m=dither, max_tilt_rad=math.radians(60))
+    noisy = PositionController(layout, 0, gains, seed=seed)
+    clean = PositionController(
+        layout, 0, PositionGains(dither_m=0.0, max_tilt_rad=gains.max_tilt_rad)
+    )
+    for _ in range(5):
+        a = noisy.step((px, py), (0.0, 0.0))
+        b = clean.step((px, py), (0.0, 0.0))
+        for actuator in a.commands:
+            assert -0.2 <= a.commands[actuator] <= 0.2
+            raw = tilt_commands(b.theta_zx, b.theta_zy, clean.corners_xy)[
+                clean.actuators.index(actuator)
+            ]
+            # within dither of the noise-free plane, unless the stroke clipped it
+            clipped = float(np.clip(raw, -0.2, 0.2))
+            assert abs(a.commands[actuator] - clipped) <= dither + 1e-12
+
+
+def test_dither_is_seeded_and_nonzero() -> None:
+    layout = Layout.from_grid("1x1")
+    gains = PositionGains(dither_m=0.01, kp=0.0, ki=0.0, kd=0.0)
+    a = PositionController(layout, 0, gains, seed=3).step((0, 0), (0, 0)).commands
+    b = PositionController(layout, 0, gains, seed=3).step((0, 0), (0, 0)).commands
+    c = PositionController(layout, 0, gains, seed=4).step((0, 0), (0, 0)).commands
+    assert a == b and a != c
+    assert all(0 < abs(v) <= 0.01 for v in a.values())
+
+
+def test_tilt_saturates_at_max_and_integral_does_not_wind_up() -> None:
+    layout = Layout.from_grid("1x1")
+    gains = PositionGains(kp=1.0, ki=2.0, kd=0.0, dither_m=0.0, max_tilt_rad=0.2)
+    controller = PositionController(layout, 0, gains)
+    for _ in range(200):  # a large persistent error saturates the output
+        step = controller.step((0.0, 0.0), (1.0, 0.0))
+        assert abs(step.theta_zx) <= 0.2 + 1e-12
+    assert step.saturated
+    # conditional integration: the integral stopped growing while saturated, so after the
+    # error reverses the tilt reverses within a few steps, not after hundreds
+    reversed_after = next(
+        n for n in range(1, 50) if controller.step((0.0, 0.0), (-0.05, 0.0)).theta_zx > 0
+    )
+    assert reversed_after < 10
+
+
+def test_integral_is_clamped() -> None:
+    layout = Layout.from_grid("1x1")
+    gains = PositionGains(
+        kp=0.0, ki=1.0, kd=0.0, dither_m=0.0, integral_limit_rad=0.05, max_tilt_rad=1.0
+    )
+    controller = PositionController(layout, 0, gains)
+    for _ in range(500):
+        step = controller.step((0.0, 0.0), (0.1, 0.0))
+    assert abs(step.theta_zx) == pytest.approx(0.05)
+
+
+def test_derivative_on_measurement_gives_no_kick_on_a_new_target() -> None:
+    layout = Layout.from_grid("1x1")
+    gains = PositionGains(kp=0.0, ki=0.0, kd=5.0, dither_m=0.0)
+    controller = PositionController(layout, 0, gains)
+    controller.step((0.0, 0.0), (0.0, 0.0))
+    step = controller.step((0.0, 0.0), (0.2, 0.2))  # target jumps, object still
+    assert step.theta_zx == 0.0 and step.theta_zy == 0.0
+
+
+def test_derivative_brakes_a_moving_object() -> None:
+    """An object moving towards +x with zero position error: the tilt rises on the side it
+    moves towards (acceleration against the motion)."""
+    layout = Layout.from_grid("1x1")
+    gains = PositionGains(kp=0.0, ki=0.0, kd=1.0, dither_m=0.0, derivative_filter_s=0.0)
+    controller = PositionController(layout, 0, gains)
+    controller.step((-0.01, 0.0), (0.0, 0.0))
+    step = controller.step((0.0, 0.0), (0.0, 0.0))
+    assert step.theta_zx > 0  # raises +x actuators: downhill is −x, against the motion
+
+
+def test_every_catalogue_object_has_default_gains() -> None:
+    assert set(DEFAULT_GAINS) == set(CATALOGUE)
+    assert gains_for("no-such-object") == gains_for("sphere")
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"kp": -1.0}, {"ki": math.nan}, {"max_tilt_rad": 0.0}, {"max_tilt_rad": 2.0}],
+)
+def test_bad_gains_are_refused(kwargs: dict[str, float]) -> None:
+    with pytest.raises(ControlError):
+        PositionGains(**kwargs)
+
+
+def test_unknown_module_is_refused() -> None:
+    from mantagrid.errors import LayoutError
+
+    with pytest.raises(LayoutError):
+        PositionController(Layout.from_grid("2x2"), 4)
