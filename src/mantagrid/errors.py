@@ -107,6 +107,31 @@ class ExperimentError(MantagridError):
     """An experiment name or option is unknown, or an experiment could not complete."""
 
 
+class NatNetEncodeError(MocapError, ValueError):
+    """A NatNet message cannot be encoded: a value out of range, a packet over 64 KiB."""
+
+
+class CaptureFileError(MocapError, ValueError):
+    """A pcap/pcapng capture file is malformed, truncated or of an unsupported link type."""
+
+
+class FrameChecksumError(SerialProtocolError):
+    """A serial frame's checksum does not match its bytes (damaged on the line)."""
+
+
+class BoardRefusedError(BoardError):
+    """A board answered a command with an error reply; ``code`` is the reply's error code."""
+
+    def __init__(self, message: str, code: str = "", axis: int | None = None) -> None:
+        super().__init__(message)
+        self.code = code
+        self.axis = axis
+
+
+class EncoderFaultError(BoardError):
+    """An actuator's encoder stopped answering or lost its magnet."""
+
+
 def require_extra(module: str, extra: str) -> None:
     """Raise :class:`MissingExtraError` naming the install command if ``module`` is missing."""
     import importlib.util

@@ -1,0 +1,657 @@
+"""Decoding NatNet packets (bitstream 2.0 to 4.x) with :mod:`struct`.
+
+Every malformed input raises :class:`~mantagrid.errors.NatNetDecodeError`: each count is
+checked against the bytes left before anything is allocated or looped over, so garbage can
+neither hang the decoder nor make it allocate much. Bytes after the length the header
+declares are ignored (NatNetLib's own clients append a NUL to empty requests), but a frame
+or a model definition must fill its declared body exactly: leftover bytes are an error,
+which is what reading a packet with the wrong bitstream version usually produces.
+
+The layouts follow OptiTrack's PacketClient.cpp and NatNetClient.py; in short, for a frame:
+frame number; marker sets; legacy unlabeled markers; rigid bodies (markers inside the body
+below 3.0, mean error from 2.0, params from 2.6); skeletons (2.1+); assets (4.1+); labeled
+markers (2.3+; params 2.6+, residual 3.0+); force plates (2.9+); devices (2.11+); then the
+suffix: software latency (< 3.0), timecode, subframe, timestamp (double from 2.7, else
+float), three uint64 clock stamps (3.0+), a precision timestamp (4.1+), params, end tag.
+From 4.1 every block count is followed by the block's size in bytes.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Callable
+from typing import Any
+
+from mantagrid.errors import ConfigError, NatNetDecodeError
+from mantagrid.platform.hardware.natnet.messages import (
+    SUPPORTED_VERSIONS,
+    UNRECOGNIZED_REQUEST_ALT_ID,
+    AnalogData,
+    Asset,
+    AssetDescription,
+    AssetMarker,
+    AssetRigidBody,
+    CameraDescription,
+    ConnectionInfo,
+    ConnectRequest,
+    DataDescription,
+    DataDescriptionType,
+    DeviceDescription,
+    Disconnect,
+    DisconnectByTimeout,
+    DiscoveryRequest,
+    EchoRequest,
+    EchoResponse,
+    ForcePlateDescription,
+    FrameOfData,
+    KeepAlive,
+    LabeledMarker,
+    MarkerDescription,
+    MarkerSet,
+    MarkerSetDescription,
+    Message,
+    MessageId,
+    MessageString,
+    ModelDefinitions,
+    Request,
+    RequestFrameOfData,
+    RequestModelDefinitions,
+    Response,
+    RigidBodyDescription,
+    RigidBodyMarker,
+    RigidBodyMarkerDescription,
+    RigidBodyPose,
+    ServerInfo,
+    Skeleton,
+    SkeletonDescription,
+    UnknownDescription,
+    UnrecognizedRequest,
+    Vec3,
+    Version,
+    VersionLike,
+    as_version,
+    is_supported,
+)
+
+HEADER = struct.Struct("<HH")
+NAME_FIELD = 256
+SENDER_SIZE = NAME_FIELD + 8
+"""sSender: a 256-byte name, the app version and the NatNet version (4 bytes each)."""
+
+_I32 = struct.Struct("<i")
+_U16 = struct.Struct("<H")
+_U32X2 = struct.Struct("<II")
+_U64 = struct.Struct("<Q")
+_U64X2 = struct.Struct("<QQ")
+_U64X3 = struct.Struct("<QQQ")
+_F32 = struct.Struct("<f")
+_F64 = struct.Struct("<d")
+_VEC3 = struct.Struct("<3f")
+_QUAT = struct.Struct("<4f")
+_VERSION = struct.Struct("<4B")
+_CONNECTION = struct.Struct("<QHB4B")
+_RB_HEAD = struct.Struct("<i3f4f")  # id, position, quaternion
+_RB_3 = struct.Struct("<i3f4ffH")  # ... mean error, params
+_ASSET_RB = _RB_3
+_ASSET_MARKER = struct.Struct("<i3ffHf")
+_LABELED_3 = struct.Struct("<i3ffHf")  # id, position, size, params, residual
+_LABELED_26 = struct.Struct("<i3ffH")
+_LABELED_23 = struct.Struct("<i3ff")
+_RB_DESC_HEAD = struct.Struct("<ii3f")  # id, parent id, offset
+_FP_DIMS = struct.Struct("<ff3f")
+_FP_MATRIX = struct.Struct("<144f")
+_FP_CORNERS = struct.Struct("<12f")
+_FP_TYPES = struct.Struct("<ii")
+_MARKER_DESC_TAIL = struct.Struct("<i3ffH")
+
+
+class _Cursor:
+    """Reads little-endian fields from ``buf[pos:end]``; running past ``end`` raises."""
+
+    __slots__ = ("buf", "end", "pos")
+
+    def __init__(self, buf: bytes, pos: int, end: int) -> None:
+        self.buf = buf
+        self.pos = pos
+        self.end = end
+
+    @property
+    def left(self) -> int:
+        return self.end - self.pos
+
+    def take(self, size: int) -> int:
+        """Claim ``size`` bytes and return where they start."""
+        pos = self.pos
+        if size > self.end - pos:
+            raise NatNetDecodeError(
+                f"truncated: {size} more bytes needed at offset {pos}, {self.end - pos} left"
+            )
+        self.pos = pos + size
+        return pos
+
+    def unpack(self, fmt: struct.Struct) -> tuple[Any, ...]:
+        return fmt.unpack_from(self.buf, self.take(fmt.size))
+
+    def i32(self) -> int:
+        value: int = _I32.unpack_from(self.buf, self.take(4))[0]
+        return value
+
+    def u16(self) -> int:
+        value: int = _U16.unpack_from(self.buf, self.take(2))[0]
+        return value
+
+    def f32(self) -> float:
+        value: float = _F32.unpack_from(self.buf, self.take(4))[0]
+        return value
+
+    def vec3(self) -> Vec3:
+        x, y, z = _VEC3.unpack_from(self.buf, self.take(12))
+        return (x, y, z)
+
+    def quat(self) -> tuple[float, float, float, float]:
+        qx, qy, qz, qw = _QUAT.unpack_from(self.buf, self.take(16))
+        return (qx, qy, qz, qw)
+
+    def count(self, what: str, min_item_size: int) -> int:
+        """An int32 count whose items (``min_item_size`` bytes at least) fit what is left."""
+        n = self.i32()
+        if n < 0 or n * min_item_size > self.end - self.pos:
+            raise NatNetDecodeError(
+                f"bad {what} count {n} at offset {self.pos - 4} ({self.end - self.pos} bytes left)"
+            )
+        return n
+
+    def cstr(self) -> str:
+        """A NUL-terminated string (UTF-8; undecodable bytes survive as surrogates)."""
+        try:
+            nul = self.buf.index(0, self.pos, self.end)
+        except ValueError:
+            raise NatNetDecodeError(f"unterminated string at offset {self.pos}") from None
+        text = self.buf[self.pos : nul].decode("utf-8", "surrogateescape")
+        self.pos = nul + 1
+        return text
+
+    def vec3s(self, n: int) -> tuple[Vec3, ...]:
+        start = self.take(12 * n)
+        flat = struct.unpack_from(f"<{3 * n}f", self.buf, start)
+        return tuple(zip(flat[0::3], flat[1::3], flat[2::3], strict=True))
+
+    def floats(self, n: int) -> tuple[float, ...]:
+        return struct.unpack_from(f"<{n}f", self.buf, self.take(4 * n))
+
+    def ints(self, n: int) -> tuple[int, ...]:
+        return struct.unpack_from(f"<{n}i", self.buf, self.take(4 * n))
+
+
+def _fixed_str(buf: bytes, start: int, size: int) -> str:
+    raw = buf[start : start + size]
+    nul = raw.find(0)
+    return (raw if nul < 0 else raw[:nul]).decode("utf-8", "surrogateescape")
+
+
+def _tail_str(buf: bytes, start: int, end: int) -> str:
+    nul = buf.find(0, start, end)
+    return buf[start : end if nul < 0 else nul].decode("utf-8", "surrogateescape")
+
+
+class _Block:
+    """The NatNet 4.1+ byte count after a block's item count: checked when the block ends."""
+
+    __slots__ = ("cursor", "size", "start", "what")
+
+    def __init__(self, cursor: _Cursor, what: str, sized: bool) -> None:
+        self.cursor = cursor
+        self.what = what
+        self.size = -1
+        self.start = 0
+        if sized:
+            size = cursor.i32()
+            if size < 0 or size > cursor.left:
+                raise NatNetDecodeError(f"bad {what} byte count {size} ({cursor.left} left)")
+            self.size = size
+            self.start = cursor.pos
+
+    def close(self) -> None:
+        if self.size >= 0 and self.cursor.pos - self.start != self.size:
+            raise NatNetDecodeError(
+                f"{self.what} block declares {self.size} bytes but holds "
+                f"{self.cursor.pos - self.start}"
+            )
+
+
+# ---------------------------------------------------------------- frame of data
+def _rigid_bodies(c: _Cursor, n: int, v: Version) -> tuple[RigidBodyPose, ...]:
+    if v.major >= 3:
+        start = c.take(_RB_3.size * n)
+        buf = c.buf
+        unpack = _RB_3.unpack_from
+        size = _RB_3.size
+        out = []
+        for i in range(n):
+            rid, x, y, z, qx, qy, qz, qw, err, params = unpack(buf, start + i * size)
+            out.append(
+                RigidBodyPose(
+                    rid, (x, y, z), (qx, qy, qz, qw), bool(params & 1), err, params & 0xFFFE
+                )
+            )
+        return tuple(out)
+    return tuple(_rigid_body_2x(c, v) for _ in range(n))
+
+
+def _rigid_body_2x(c: _Cursor, v: Version) -> RigidBodyPose:
+    rid, x, y, z, qx, qy, qz, qw = c.unpack(_RB_HEAD)
+    m = c.count("rigid body marker", 20)
+    positions = c.vec3s(m)
+    ids = c.ints(m)
+    sizes = c.floats(m)
+    markers = tuple(RigidBodyMarker(p, i, s) for p, i, s in zip(positions, ids, sizes, strict=True))
+    err = c.f32()
+    params = c.u16() if v >= (2, 6) else 1
+    return RigidBodyPose(
+        rid, (x, y, z), (qx, qy, qz, qw), bool(params & 1), err, params & 0xFFFE, markers
+    )
+
+
+def _rigid_body_min_size(v: Version) -> int:
+    if v.major >= 3:
+        return _RB_3.size
+    return _RB_HEAD.size + 4 + 4 + (2 if v >= (2, 6) else 0)
+
+
+def _labeled_markers(c: _Cursor, n: int, v: Version) -> tuple[LabeledMarker, ...]:
+    if v.major >= 3:
+        fmt = _LABELED_3
+    elif v >= (2, 6):
+        fmt = _LABELED_26
+    else:
+        fmt = _LABELED_23
+    start = c.take(fmt.size * n)
+    out = []
+    for i in range(n):
+        fields = fmt.unpack_from(c.buf, start + i * fmt.size)
+        params = fields[5] if len(fields) > 5 else 0
+        residual = fields[6] if len(fields) > 6 else 0.0
+        out.append(
+            LabeledMarker(fields[0], (fields[1], fields[2], fields[3]), fields[4], params, residual)
+        )
+    return tuple(out)
+
+
+def _analog(c: _Cursor, what: str) -> AnalogData:
+    ident = c.i32()
+    n_channels = c.count(f"{what} channel", 4)
+    channels = []
+    for _ in range(n_channels):
+        n_frames = c.count(f"{what} sample", 4)
+        channels.append(c.floats(n_frames))
+    return AnalogData(ident, tuple(channels))
+
+
+def _asset(c: _Cursor) -> Asset:
+    ident = c.i32()
+    n = c.count("asset rigid body", _ASSET_RB.size)
+    bodies = []
+    for _ in range(n):
+        rid, x, y, z, qx, qy, qz, qw, err, params = c.unpack(_ASSET_RB)
+        bodies.append(AssetRigidBody(rid, (x, y, z), (qx, qy, qz, qw), err, params))
+    n = c.count("asset marker", _ASSET_MARKER.size)
+    markers = []
+    for _ in range(n):
+        mid, x, y, z, size, params, residual = c.unpack(_ASSET_MARKER)
+        markers.append(AssetMarker(mid, (x, y, z), size, params, residual))
+    return Asset(ident, tuple(bodies), tuple(markers))
+
+
+def _decode_frame(c: _Cursor, v: Version) -> FrameOfData:
+    """The body of a NAT_FRAMEOFDATA packet."""
+    sized = v >= (4, 1)
+    (frame_number,) = c.unpack(_I32)
+
+    n = c.count("marker set", 5)
+    block = _Block(c, "marker set", sized)
+    marker_sets = []
+    for _ in range(n):
+        name = c.cstr()
+        marker_sets.append(MarkerSet(name, c.vec3s(c.count("marker", 12))))
+    block.close()
+
+    n = c.count("unlabeled marker", 12)
+    block = _Block(c, "unlabeled marker", sized)
+    unlabeled = c.vec3s(n)
+    block.close()
+
+    n = c.count("rigid body", _rigid_body_min_size(v))
+    block = _Block(c, "rigid body", sized)
+    rigid_bodies = _rigid_bodies(c, n, v)
+    block.close()
+
+    skeletons: tuple[Skeleton, ...] = ()
+    if v >= (2, 1):
+        n = c.count("skeleton", 8)
+        block = _Block(c, "skeleton", sized)
+        items = []
+        for _ in range(n):
+            ident = c.i32()
+            bones = c.count("skeleton rigid body", _rigid_body_min_size(v))
+            items.append(Skeleton(ident, _rigid_bodies(c, bones, v)))
+        skeletons = tuple(items)
+        block.close()
+
+    assets: tuple[Asset, ...] = ()
+    if v >= (4, 1):
+        n = c.count("asset", 12)
+        block = _Block(c, "asset", sized)
+        assets = tuple(_asset(c) for _ in range(n))
+        block.close()
+
+    labeled: tuple[LabeledMarker, ...] = ()
+    if v >= (2, 3):
+        n = c.count("labeled marker", 20)
+        block = _Block(c, "labeled marker", sized)
+        labeled = _labeled_markers(c, n, v)
+        block.close()
+
+    force_plates: tuple[AnalogData, ...] = ()
+    if v >= (2, 9):
+        n = c.count("force plate", 8)
+        block = _Block(c, "force plate", sized)
+        force_plates = tuple(_analog(c, "force plate") for _ in range(n))
+        block.close()
+
+    devices: tuple[AnalogData, ...] = ()
+    if v >= (2, 11):
+        n = c.count("device", 8)
+        block = _Block(c, "device", sized)
+        devices = tuple(_analog(c, "device") for _ in range(n))
+        block.close()
+
+    latency = c.f32() if v.major < 3 else 0.0
+    timecode, timecode_sub = c.unpack(_U32X2)
+    timestamp = c.unpack(_F64)[0] if v >= (2, 7) else c.f32()
+    mid_exposure = data_received = transmit = 0
+    if v.major >= 3:
+        mid_exposure, data_received, transmit = c.unpack(_U64X3)
+    precision_s = precision_frac = 0
+    if v >= (4, 1):
+        precision_s, precision_frac = c.unpack(_U32X2)
+    params = c.u16()
+    end_tag = c.i32()
+    return FrameOfData(
+        frame_number=frame_number,
+        timestamp_s=timestamp,
+        rigid_bodies=rigid_bodies,
+        marker_sets=tuple(marker_sets),
+        unlabeled_markers=unlabeled,
+        skeletons=skeletons,
+        assets=assets,
+        labeled_markers=labeled,
+        force_plates=force_plates,
+        devices=devices,
+        software_latency_s=latency,
+        timecode=timecode,
+        timecode_subframe=timecode_sub,
+        camera_mid_exposure_ticks=mid_exposure,
+        camera_data_received_ticks=data_received,
+        transmit_ticks=transmit,
+        precision_timestamp_s=precision_s,
+        precision_timestamp_frac=precision_frac,
+        params=params,
+        end_tag=end_tag,
+    )
+
+
+# ---------------------------------------------------------------- model definitions
+def _names(c: _Cursor, n: int) -> tuple[str, ...]:
+    return tuple(c.cstr() for _ in range(n))
+
+
+def _rigid_body_description(c: _Cursor, v: Version) -> RigidBodyDescription:
+    name = c.cstr()
+    ident, parent, ox, oy, oz = c.unpack(_RB_DESC_HEAD)
+    orientation = c.quat() if v >= (4, 2) else (0.0, 0.0, 0.0, 1.0)
+    markers: tuple[RigidBodyMarkerDescription, ...] = ()
+    if v.major >= 3:
+        n = c.count("rigid body marker", 16 + (1 if v.major >= 4 else 0))
+        offsets = c.vec3s(n)
+        labels = c.ints(n)
+        names = _names(c, n) if v.major >= 4 else ("",) * n
+        markers = tuple(
+            RigidBodyMarkerDescription(o, label, marker_name)
+            for o, label, marker_name in zip(offsets, labels, names, strict=True)
+        )
+    return RigidBodyDescription(name, ident, parent, (ox, oy, oz), markers, orientation)
+
+
+def _skeleton_description(c: _Cursor, v: Version) -> SkeletonDescription:
+    name = c.cstr()
+    ident = c.i32()
+    n = c.count("skeleton bone", 21)
+    return SkeletonDescription(name, ident, tuple(_rigid_body_description(c, v) for _ in range(n)))
+
+
+def _force_plate_description(c: _Cursor, v: Version) -> ForcePlateDescription:
+    if v.major < 3:
+        raise NatNetDecodeError("force plate descriptions are decoded from NatNet 3.0 on only")
+    ident = c.i32()
+    serial = c.cstr()
+    width, length, ox, oy, oz = c.unpack(_FP_DIMS)
+    flat = c.unpack(_FP_MATRIX)
+    matrix = tuple(tuple(flat[12 * row : 12 * row + 12]) for row in range(12))
+    k = c.unpack(_FP_CORNERS)
+    corners = ((k[0], k[1], k[2]), (k[3], k[4], k[5]), (k[6], k[7], k[8]), (k[9], k[10], k[11]))
+    plate_type, channel_type = c.unpack(_FP_TYPES)
+    channels = _names(c, c.count("force plate channel", 1))
+    return ForcePlateDescription(
+        ident, serial, width, length, (ox, oy, oz), matrix, corners, plate_type, channel_type,
+        channels,
+    )  # fmt: skip
+
+
+def _device_description(c: _Cursor, v: Version) -> DeviceDescription:
+    if v.major < 3:
+        raise NatNetDecodeError("device descriptions are decoded from NatNet 3.0 on only")
+    ident = c.i32()
+    name = c.cstr()
+    serial = c.cstr()
+    device_type, channel_type = c.unpack(_FP_TYPES)
+    channels = _names(c, c.count("device channel", 1))
+    return DeviceDescription(ident, name, serial, device_type, channel_type, channels)
+
+
+def _camera_description(c: _Cursor, v: Version) -> CameraDescription:
+    name = c.cstr()
+    return CameraDescription(name, c.vec3(), c.quat())
+
+
+def _asset_description(c: _Cursor, v: Version) -> AssetDescription:
+    name = c.cstr()
+    asset_type = c.i32()
+    ident = c.i32()
+    n = c.count("asset rigid body", 21)
+    bodies = tuple(_rigid_body_description(c, v) for _ in range(n))
+    n = c.count("asset marker", 1 + _MARKER_DESC_TAIL.size)
+    markers = []
+    for _ in range(n):
+        marker_name = c.cstr()
+        mid, x, y, z, size, params = c.unpack(_MARKER_DESC_TAIL)
+        markers.append(MarkerDescription(marker_name, mid, (x, y, z), size, params))
+    return AssetDescription(name, asset_type, ident, bodies, tuple(markers))
+
+
+def _marker_set_description(c: _Cursor, v: Version) -> MarkerSetDescription:
+    name = c.cstr()
+    return MarkerSetDescription(name, _names(c, c.count("marker name", 1)))
+
+
+_DESCRIPTION_DECODERS: dict[int, Callable[[_Cursor, Version], DataDescription]] = {
+    DataDescriptionType.MARKER_SET: _marker_set_description,
+    DataDescriptionType.RIGID_BODY: _rigid_body_description,
+    DataDescriptionType.SKELETON: _skeleton_description,
+    DataDescriptionType.FORCE_PLATE: _force_plate_description,
+    DataDescriptionType.DEVICE: _device_description,
+    DataDescriptionType.CAMERA: _camera_description,
+    DataDescriptionType.ASSET: _asset_description,
+}
+
+
+def _decode_model_definitions(c: _Cursor, v: Version) -> ModelDefinitions:
+    """The body of a NAT_MODELDEF packet."""
+    sized = v >= (4, 1)
+    n = c.count("dataset", 8 if sized else 4)
+    datasets: list[DataDescription] = []
+    for _ in range(n):
+        kind = c.i32()
+        block = _Block(c, f"dataset type {kind}", sized)
+        decoder = _DESCRIPTION_DECODERS.get(kind)
+        if decoder is None:
+            if not sized:
+                raise NatNetDecodeError(f"unknown dataset type {kind} in model definitions")
+            start = c.take(block.size)
+            datasets.append(UnknownDescription(kind, c.buf[start : start + block.size]))
+        else:
+            datasets.append(decoder(c, v))
+        block.close()
+    return ModelDefinitions(tuple(datasets))
+
+
+# ---------------------------------------------------------------- command channel
+def _sender(buf: bytes, start: int, end: int) -> tuple[str, Version, Version]:
+    size = end - start
+    if size < SENDER_SIZE:
+        return _tail_str(buf, start, end), Version(0), Version(0)
+    name = _fixed_str(buf, start, NAME_FIELD)
+    app = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD))
+    natnet = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD + 4))
+    if natnet == Version(0) and size >= SENDER_SIZE + 5 and buf[start + SENDER_SIZE] == 0:
+        # NatNet 4.x sample clients ("Ping") put the requested version one byte later.
+        natnet = Version(*_VERSION.unpack_from(buf, start + SENDER_SIZE + 1))
+    return name, app, natnet
+
+
+def _server_info(buf: bytes, start: int, end: int) -> ServerInfo:
+    if end - start < SENDER_SIZE:
+        raise NatNetDecodeError(
+            f"server info body is {end - start} bytes, at least {SENDER_SIZE} expected"
+        )
+    name = _fixed_str(buf, start, NAME_FIELD)
+    app = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD))
+    natnet = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD + 4))
+    connection = None
+    tail = end - start - SENDER_SIZE
+    if tail >= _CONNECTION.size:
+        freq, port, multicast, a, b, c, d = _CONNECTION.unpack_from(buf, start + SENDER_SIZE)
+        connection = ConnectionInfo(freq, port, bool(multicast), f"{a}.{b}.{c}.{d}")
+    elif tail != 0:
+        raise NatNetDecodeError(
+            f"server info has {tail} bytes after the sender block; 0 or {_CONNECTION.size} expected"
+        )
+    return ServerInfo(name, app, natnet, connection)
+
+
+def _need(buf: bytes, start: int, end: int, size: int, what: str) -> None:
+    if end - start < size:
+        raise NatNetDecodeError(f"{what} body is {end - start} bytes, {size} expected")
+
+
+def decode_packet(data: bytes | bytearray | memoryview, version: VersionLike) -> Message:
+    """Decode one NatNet packet (a whole UDP payload) into its typed message.
+
+    ``version`` is the NatNet bitstream version the server streams (from its
+    :class:`ServerInfo`); it matters for frames and model definitions only. Raises
+    :class:`NatNetDecodeError` for anything malformed, truncated or of an unsupported
+    version, and never another exception.
+    """
+    try:
+        v = as_version(version)
+    except ConfigError as exc:
+        raise NatNetDecodeError(str(exc)) from None
+    if not is_supported(v):
+        raise NatNetDecodeError(f"unsupported NatNet version {v} (supported: {SUPPORTED_VERSIONS})")
+    buf = data if isinstance(data, bytes) else bytes(data)
+    if len(buf) < HEADER.size:
+        raise NatNetDecodeError(f"packet of {len(buf)} bytes is shorter than the 4-byte header")
+    message_id, length = HEADER.unpack_from(buf, 0)
+    end = HEADER.size + length
+    if len(buf) < end:
+        raise NatNetDecodeError(
+            f"truncated packet: header declares {length} body bytes, {len(buf) - 4} present"
+        )
+    try:
+        return _decode_body(message_id, buf, end, v)
+    except NatNetDecodeError as exc:
+        name = _message_name(message_id)
+        raise NatNetDecodeError(f"bad {name} packet (NatNet {v}): {exc}") from None
+    except (struct.error, ValueError, IndexError, OverflowError) as exc:  # defensive
+        name = _message_name(message_id)
+        raise NatNetDecodeError(f"bad {name} packet (NatNet {v}): {exc}") from None
+
+
+def _message_name(message_id: int) -> str:
+    try:
+        return f"NAT_{MessageId(message_id).name}"
+    except ValueError:
+        return f"message id {message_id}"
+
+
+def _decode_body(message_id: int, buf: bytes, end: int, v: Version) -> Message:
+    start = HEADER.size
+    if message_id == MessageId.FRAMEOFDATA:
+        cursor = _Cursor(buf, start, end)
+        frame = _decode_frame(cursor, v)
+        _no_leftovers(cursor, "frame")
+        return frame
+    if message_id == MessageId.MODELDEF:
+        cursor = _Cursor(buf, start, end)
+        defs = _decode_model_definitions(cursor, v)
+        _no_leftovers(cursor, "model definitions")
+        return defs
+    if message_id == MessageId.SERVERINFO:
+        return _server_info(buf, start, end)
+    if message_id == MessageId.CONNECT:
+        return ConnectRequest(*_sender(buf, start, end))
+    if message_id == MessageId.DISCOVERY:
+        return DiscoveryRequest(*_sender(buf, start, end))
+    if message_id == MessageId.REQUEST:
+        return Request(_tail_str(buf, start, end))
+    if message_id == MessageId.RESPONSE:
+        if end - start == 4:
+            return Response(code=_I32.unpack_from(buf, start)[0])
+        return Response(text=_tail_str(buf, start, end))
+    if message_id == MessageId.MESSAGESTRING:
+        return MessageString(_tail_str(buf, start, end))
+    if message_id == MessageId.ECHOREQUEST:
+        _need(buf, start, end, 8, "echo request")
+        return EchoRequest(_U64.unpack_from(buf, start)[0])
+    if message_id == MessageId.ECHORESPONSE:
+        _need(buf, start, end, 16, "echo response")
+        return EchoResponse(*_U64X2.unpack_from(buf, start))
+    empty = _EMPTY_MESSAGES.get(message_id)
+    if empty is not None:
+        return empty
+    raise NatNetDecodeError(f"unknown message id {message_id}")
+
+
+def _no_leftovers(cursor: _Cursor, what: str) -> None:
+    if cursor.left:
+        raise NatNetDecodeError(
+            f"{cursor.left} bytes left after the end of the {what} (wrong NatNet version?)"
+        )
+
+
+_EMPTY_MESSAGES: dict[int, Message] = {
+    MessageId.REQUEST_MODELDEF: RequestModelDefinitions(),
+    MessageId.REQUEST_FRAMEOFDATA: RequestFrameOfData(),
+    MessageId.DISCONNECT: Disconnect(),
+    MessageId.KEEPALIVE: KeepAlive(),
+    MessageId.DISCONNECTBYTIMEOUT: DisconnectByTimeout(),
+    MessageId.UNRECOGNIZED_REQUEST: UnrecognizedRequest(),
+    UNRECOGNIZED_REQUEST_ALT_ID: UnrecognizedRequest(),
+}
+
+
+def peek_message_id(data: bytes | bytearray | memoryview) -> int | None:
+    """The message id of a packet without decoding it (None when under 4 bytes)."""
+    if len(data) < HEADER.size:
+        return None
+    message_id: int = HEADER.unpack_from(data, 0)[0]
+    return message_id

@@ -1,0 +1,134 @@
+"""``mantagrid mocap decode`` and ``mantagrid mocap serve`` through the CLI app."""
+
+from __future__ import annotations
+
+import json
+import socket
+import struct
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from mantagrid.cli import app
+from mantagrid.errors import ConfigError
+from mantagrid.platform.hardware.natnet.protocol import (
+    FrameOfData,
+    RigidBodyPose,
+    encode_packet,
+)
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "natnet-motive-2.1"
+runner = CliRunner()
+
+
+def json_lines(text: str) -> list[dict[str, object]]:
+    return [json.loads(line) for line in text.splitlines() if line.strip()]
+
+
+def check_shape(line: dict[str, object]) -> None:
+    assert set(line) == {"frame", "timestamp", "rigid_bodies"}
+    bodies = line["rigid_bodies"]
+    assert isinstance(bodies, list)
+    for body in bodies:
+        assert set(body) == {"id", "pos", "quat", "valid"}
+        assert len(body["pos"]) == 3 and len(body["quat"]) == 4
+        assert isinstance(body["valid"], bool)
+
+
+def test_decode_the_capture_prints_one_json_line_per_frame() -> None:
+    result = runner.invoke(app, ["mocap", "decode", str(DATA / "traffic.pcapng")])
+    assert result.exit_code == 0, result.output
+    lines = json_lines(result.stdout)
+    assert [line["frame"] for line in lines] == list(range(162734, 163252))
+    for line in lines:
+        check_shape(line)
+    first = lines[0]["rigid_bodies"][0]  # type: ignore[index]
+    assert first["id"] == 2 and first["valid"] is True
+    assert [round(v, 2) for v in first["pos"]] == [0.17, 1.45, -0.73]
+    assert [round(v, 2) for v in first["quat"]] == [-0.05, 0.51, 0.04, -0.86]
+    assert lines[0]["timestamp"] == pytest.approx(1356.1167, abs=1e-4)
+    assert "NatNet 3.0" in result.stderr  # learned from the capture's server info
+
+
+def test_decode_bin_files() -> None:
+    files = [DATA / "mocapframe_packet_v3.bin", DATA / "mocapframe_packet_occluded_v3.bin"]
+    result = runner.invoke(app, ["mocap", "decode", *map(str, files)])
+    assert result.exit_code == 0, result.output
+    lines = json_lines(result.stdout)
+    assert [line["frame"] for line in lines] == [162734, 269007]
+    for line in lines:
+        check_shape(line)
+
+
+def test_decode_a_bin_that_is_not_a_frame_prints_nothing_on_stdout() -> None:
+    result = runner.invoke(app, ["mocap", "decode", str(DATA / "serverinfo_packet_v3.bin")])
+    assert result.exit_code == 0
+    assert result.stdout == ""
+    assert "NAT_SERVERINFO" in result.stderr
+
+
+def test_decode_honours_the_version_option(tmp_path: Path) -> None:
+    frame = FrameOfData(7, 1.5, (RigidBodyPose(3, (1.0, 2.0, 3.0), (0.0, 0.0, 0.0, 1.0)),))
+    path = tmp_path / "frame41.bin"
+    path.write_bytes(encode_packet(frame, "4.1"))
+    result = runner.invoke(app, ["mocap", "decode", str(path), "--natnet-version", "4.1"])
+    assert result.exit_code == 0, result.output
+    (line,) = json_lines(result.stdout)
+    assert line == {
+        "frame": 7,
+        "timestamp": 1.5,
+        "rigid_bodies": [{"id": 3, "pos": [1.0, 2.0, 3.0], "quat": [0, 0, 0, 1], "valid": True}],
+    }
+    wrong = runner.invoke(app, ["mocap", "decode", str(path)])  # read as 3.0: fails
+    assert wrong.exit_code == 1
+    assert "could not be decoded" in wrong.stderr
+
+
+def test_decode_errors_are_mantagrid_errors(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["mocap", "decode", str(tmp_path / "missing.bin")])
+    assert isinstance(result.exception, ConfigError)
+    result = runner.invoke(
+        app, ["mocap", "decode", str(DATA / "mocapframe_packet_v3.bin"), "--natnet-version", "9.0"]
+    )
+    assert isinstance(result.exception, ConfigError)
+
+
+def free_port_pair() -> int:
+    """A base port such that base and base + 1 are both free UDP ports."""
+    for _ in range(50):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as a:
+            a.bind(("127.0.0.1", 0))
+            base = a.getsockname()[1]
+            if base >= 65535:
+                continue
+            try:
+                with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as b:
+                    b.bind(("127.0.0.1", base + 1))
+            except OSError:
+                continue
+            return int(base)
+    raise RuntimeError("no free pair of UDP ports")
+
+
+@pytest.mark.timeout(30)
+def test_serve_runs_for_its_duration_and_answers() -> None:
+    base = free_port_pair()
+    args = ["mocap", "serve", "--port-base", str(base), "--scripted", "--bodies", "2"]
+    result = runner.invoke(app, [*args, "--duration-s", "0.3", "--natnet-version", "3.1"])
+    assert result.exit_code == 0, result.output
+    assert "NatNet 3.1 server emulator" in result.stdout
+    assert f"127.0.0.1:{base}" in result.stdout
+    assert "body1 (id 1), body2 (id 2)" in result.stdout
+    assert "stopped:" in result.stdout
+
+
+def test_serve_refuses_versions_it_does_not_emulate() -> None:
+    result = runner.invoke(app, ["mocap", "serve", "--natnet-version", "2.5", "--duration-s", "1"])
+    assert isinstance(result.exception, ConfigError)
+
+
+def test_the_packet_header_is_what_the_decoder_reads() -> None:
+    # guard against the .bin test data being replaced by something else
+    header = (DATA / "mocapframe_packet_v3.bin").read_bytes()[:4]
+    assert struct.unpack("<HH", header) == (7, 332)
