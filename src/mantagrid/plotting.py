@@ -85,65 +85,12 @@ def _paper_style(ax: Any) -> None:
     ax.tick_params(direction="out", length=3, labelsize=8)
 
 
-def plot_top_view(
-    layout: Layout,
-    tracks: Mapping[str, ArrayLike],
-    path: str | os.PathLike[str],
-    *,
-    starts: Mapping[str, ArrayLike] | None = None,
-    ends: Mapping[str, ArrayLike] | None = None,
-    targets: Mapping[str, ArrayLike] | None = None,
-    threshold_m: float | None = None,
-    title: str | None = None,
-    fabric_margin_m: float = 0.1,
-) -> Path:
-    """Top view of the platform with object tracks; writes a PNG at 150 dpi.
-
-    Platform axes (x right, y up, metres, equal aspect). ``tracks`` maps an object name to
-    an array (N, 2) of xy. Starts (circles) and ends (crosses) default to the first and last
-    finite point of each track; ``targets`` (stars) and, with ``threshold_m``, a circle of
-    that radius around each target are drawn in the object's colour. Returns the path.
-    """
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle, Rectangle
-
-    if not (math.isfinite(fabric_margin_m) and fabric_margin_m >= 0):
-        raise RunFolderError(f"fabric_margin_m must be >= 0, got {fabric_margin_m!r}")
-    if threshold_m is not None and not (math.isfinite(threshold_m) and threshold_m > 0):
-        raise RunFolderError(f"threshold_m must be a positive distance, got {threshold_m!r}")
-
-    track_arrays = {name: _xy_array(xy, f"track {name!r}") for name, xy in tracks.items()}
-    start_pts: dict[str, tuple[float, float]] = {}
-    end_pts: dict[str, tuple[float, float]] = {}
-    for name, arr in track_arrays.items():
-        finite = arr[np.all(np.isfinite(arr), axis=1)]
-        if finite.shape[0]:
-            start_pts[name] = (float(finite[0, 0]), float(finite[0, 1]))
-            end_pts[name] = (float(finite[-1, 0]), float(finite[-1, 1]))
-    if starts is not None:
-        start_pts = {name: _point(xy, f"start of {name!r}") for name, xy in starts.items()}
-    if ends is not None:
-        end_pts = {name: _point(xy, f"end of {name!r}") for name, xy in ends.items()}
-    target_pts = {name: _point(xy, f"target of {name!r}") for name, xy in (targets or {}).items()}
-
-    names: list[str] = []
-    for group in (track_arrays, start_pts, end_pts, target_pts):
-        names.extend(name for name in group if name not in names)
-    colour = _colours(names)
+def draw_layout(ax: Any, layout: Layout, fabric_margin_m: float = 0.1) -> None:
+    """Draw the modules, actuators (labelled on small grids) and the fabric edge on ``ax``."""
+    from matplotlib.patches import Rectangle
 
     half_w = layout.width_m / 2
     half_h = layout.height_m / 2
-    side = max(layout.width_m, layout.height_m) + 2 * fabric_margin_m
-    scale = 4.2 / max(side, 1e-9)
-    fig = _new_figure(
-        (
-            max(3.0, (layout.width_m + 2 * fabric_margin_m) * scale + 1.8),
-            max(3.0, (layout.height_m + 2 * fabric_margin_m) * scale + 0.6),
-        )
-    )
-    ax = fig.add_subplot(1, 1, 1)
-    _paper_style(ax)
-
     many = layout.n_modules > 64
     font = 6 if many else 7
     pitch = layout.pitch_m
@@ -190,6 +137,68 @@ def plot_top_view(
                 color=_LABEL,
                 zorder=3,
             )
+
+
+def plot_top_view(
+    layout: Layout,
+    tracks: Mapping[str, ArrayLike],
+    path: str | os.PathLike[str],
+    *,
+    starts: Mapping[str, ArrayLike] | None = None,
+    ends: Mapping[str, ArrayLike] | None = None,
+    targets: Mapping[str, ArrayLike] | None = None,
+    threshold_m: float | None = None,
+    title: str | None = None,
+    fabric_margin_m: float = 0.1,
+) -> Path:
+    """Top view of the platform with object tracks; writes a PNG at 150 dpi.
+
+    Platform axes (x right, y up, metres, equal aspect). ``tracks`` maps an object name to
+    an array (N, 2) of xy. Starts (circles) and ends (crosses) default to the first and last
+    finite point of each track; ``targets`` (stars) and, with ``threshold_m``, a circle of
+    that radius around each target are drawn in the object's colour. Returns the path.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle
+
+    if not (math.isfinite(fabric_margin_m) and fabric_margin_m >= 0):
+        raise RunFolderError(f"fabric_margin_m must be >= 0, got {fabric_margin_m!r}")
+    if threshold_m is not None and not (math.isfinite(threshold_m) and threshold_m > 0):
+        raise RunFolderError(f"threshold_m must be a positive distance, got {threshold_m!r}")
+
+    track_arrays = {name: _xy_array(xy, f"track {name!r}") for name, xy in tracks.items()}
+    start_pts: dict[str, tuple[float, float]] = {}
+    end_pts: dict[str, tuple[float, float]] = {}
+    for name, arr in track_arrays.items():
+        finite = arr[np.all(np.isfinite(arr), axis=1)]
+        if finite.shape[0]:
+            start_pts[name] = (float(finite[0, 0]), float(finite[0, 1]))
+            end_pts[name] = (float(finite[-1, 0]), float(finite[-1, 1]))
+    if starts is not None:
+        start_pts = {name: _point(xy, f"start of {name!r}") for name, xy in starts.items()}
+    if ends is not None:
+        end_pts = {name: _point(xy, f"end of {name!r}") for name, xy in ends.items()}
+    target_pts = {name: _point(xy, f"target of {name!r}") for name, xy in (targets or {}).items()}
+
+    names: list[str] = []
+    for group in (track_arrays, start_pts, end_pts, target_pts):
+        names.extend(name for name in group if name not in names)
+    colour = _colours(names)
+
+    half_w = layout.width_m / 2
+    half_h = layout.height_m / 2
+    side = max(layout.width_m, layout.height_m) + 2 * fabric_margin_m
+    scale = 4.2 / max(side, 1e-9)
+    fig = _new_figure(
+        (
+            max(3.0, (layout.width_m + 2 * fabric_margin_m) * scale + 1.8),
+            max(3.0, (layout.height_m + 2 * fabric_margin_m) * scale + 0.6),
+        )
+    )
+    ax = fig.add_subplot(1, 1, 1)
+    _paper_style(ax)
+
+    draw_layout(ax, layout, fabric_margin_m)
 
     for name, arr in track_arrays.items():
         ax.plot(arr[:, 0], arr[:, 1], color=colour[name], linewidth=1.4, label=name, zorder=4)

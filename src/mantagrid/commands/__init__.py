@@ -12,7 +12,7 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ("reach",)
+COMMAND_MODULES: tuple[str, ...] = ("reach", "experiment", "mocap")
 
 
 def register_all(app: typer.Typer) -> None:

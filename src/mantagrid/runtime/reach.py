@@ -94,6 +94,10 @@ class ReachConfig:
     """Closed loop: height the slope ramps to on the first attempt."""
     closed_loop_window_s: float = 4.0
     """Closed loop: how long a slope is held waiting for the crossing."""
+    closed_loop_window_max_factor: float = 3.0
+    """Closed loop: the window is extended up to this factor while the object still moves
+    towards the boundary by at least ``progress_min_m`` per second."""
+    progress_min_m: float = 0.01
     catch_time_s: float = 3.0
     lane_offset_m: float = 0.12
     """Closed loop, left/right passing: lateral offset of the lane from the centre line."""
@@ -436,7 +440,13 @@ class ReachProgram:
         h = 0.0
         elapsed = 0.0
         crossed = False
-        while elapsed < window_s:
+        progress: deque[float] = deque(maxlen=max(2, int(round(1.0 / self.period_s))))
+        while elapsed < window_s or (
+            elapsed < cfg.closed_loop_window_max_factor * window_s
+            and len(progress) == progress.maxlen
+            and progress[-1] - progress[0] > cfg.progress_min_m
+        ):
+            progress.append(self._past_boundary(src, dst))
             vx, vy = self._velocity()
             along = vx * dx + vy * dy
             if along < cfg.pass_speed_mps:
@@ -637,6 +647,54 @@ def requests_to_commands(base: np.ndarray, request: ActuatorRequest) -> np.ndarr
     return commands
 
 
+def drive(
+    platform: Platform,
+    program: ReachProgram,
+    observation: Observation,
+    *,
+    on_step: StepHook | None = None,
+    max_steps: int | None = None,
+) -> tuple[ReachResult, Observation]:
+    """Run ``program`` on ``platform`` from ``observation`` (no reset) to its end."""
+    gen = program.run()
+    next(gen)
+    limit = max_steps or int(
+        math.ceil((program.config.timeout_s + 60.0) / platform.control_period_s)
+    )
+    seen = len(program.events)
+    for _ in range(limit + 1):
+        try:
+            request = gen.send(observation)
+        except StopIteration as stop:
+            result: ReachResult = stop.value
+            if on_step is not None and len(program.events) > seen:
+                on_step(observation, ActuatorRequest("done", {}), program.events[seen:])
+            return result, observation
+        observation = platform.apply(requests_to_commands(platform.level(), request))
+        if on_step is not None:
+            on_step(observation, request, program.events[seen:])
+        seen = len(program.events)
+    raise ConfigError("reach program did not finish within its step limit")  # pragma: no cover
+
+
+def _program(
+    platform: Platform,
+    task: ReachTask,
+    config: ReachConfig | None,
+    seed: int,
+    router: ModuleRouter | None,
+) -> ReachProgram:
+    return ReachProgram(
+        platform.layout,
+        task,
+        config,
+        period_s=platform.control_period_s,
+        stroke_m=(platform.limits.lower_m, platform.limits.upper_m),
+        router=router,
+        seed=seed,
+    )
+
+
 def run_reach(
     platform: Platform,
     task: ReachTask,
@@ -648,33 +706,34 @@ def run_reach(
     max_steps: int | None = None,
 ) -> ReachResult:
     """Reset ``platform`` with the task's object at its start and run the task to its end."""
-    program = ReachProgram(
-        platform.layout,
-        task,
-        config,
-        period_s=platform.control_period_s,
-        stroke_m=(platform.limits.lower_m, platform.limits.upper_m),
-        router=router,
-        seed=seed,
-    )
-    scene = Scene((PlacedObject(task.obj, *task.start),), seed=seed)
-    observation = platform.reset(scene)
-    gen = program.run()
-    request = next(gen)
-    limit = max_steps or int(
-        math.ceil((program.config.timeout_s + 30.0) / platform.control_period_s)
-    )
-    seen = 0
-    for _ in range(limit + 1):
-        try:
-            request = gen.send(observation)
-        except StopIteration as stop:
-            result: ReachResult = stop.value
-            if on_step is not None and len(program.events) > seen:
-                on_step(observation, ActuatorRequest("done", {}), program.events[seen:])
-            return result
-        observation = platform.apply(requests_to_commands(platform.level(), request))
-        if on_step is not None:
-            on_step(observation, request, program.events[seen:])
-        seen = len(program.events)
-    raise ConfigError("reach program did not finish within its step limit")  # pragma: no cover
+    program = _program(platform, task, config, seed, router)
+    observation = platform.reset(Scene((PlacedObject(task.obj, *task.start),), seed=seed))
+    result, _ = drive(platform, program, observation, on_step=on_step, max_steps=max_steps)
+    return result
+
+
+def run_reach_sequence(
+    platform: Platform,
+    obj: ObjectSpec,
+    start: tuple[float, float],
+    targets: list[tuple[float, float]],
+    config: ReachConfig | None = None,
+    *,
+    seed: int = 0,
+    router: ModuleRouter | None = None,
+    on_step: StepHook | None = None,
+) -> list[ReachResult]:
+    """One reset, then one reach task per target in turn, each starting where the object is.
+
+    Stops at the first failed task; the results so far are returned.
+    """
+    observation = platform.reset(Scene((PlacedObject(obj, *start),), seed=seed))
+    results: list[ReachResult] = []
+    for leg, target in enumerate(targets):
+        here = observation.objects[obj.name].xy
+        program = _program(platform, ReachTask(obj, here, target), config, seed + leg, router)
+        result, observation = drive(platform, program, observation, on_step=on_step)
+        results.append(result)
+        if not result.success:
+            break
+    return results

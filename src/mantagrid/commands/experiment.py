@@ -1,0 +1,55 @@
+"""``mantagrid experiment NAME``: run one of the paper's experiments and print its table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def experiment(
+        name: Annotated[str, typer.Argument(help="passing, directional, target-reaching, ...")],
+        quick: Annotated[
+            bool, typer.Option("--quick", help="a small subset that runs in minutes")
+        ] = False,
+        grid: Annotated[str | None, typer.Option("--grid", help="only this grid (RxC)")] = None,
+        mode: Annotated[
+            str | None, typer.Option("--mode", help="only this passing mode (timed, closed-loop)")
+        ] = None,
+        out: Annotated[
+            Path | None, typer.Option("--out", help="output folder (default runs/experiments/NAME)")
+        ] = None,
+        jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
+        no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
+    ) -> None:
+        """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
+        from mantagrid.errors import ConfigError
+        from mantagrid.experiments import experiment_module
+        from mantagrid.experiments.base import ExperimentOptions
+        from mantagrid.layout import parse_grid
+
+        module = experiment_module(name)
+        if grid is not None:
+            parse_grid(grid)
+        if mode is not None and mode not in ("timed", "closed-loop"):
+            raise ConfigError(f"unknown passing mode {mode!r}; use timed or closed-loop")
+        folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
+        options = ExperimentOptions(
+            quick=quick,
+            grid=grid,
+            out_dir=folder,
+            jobs=jobs,
+            show_progress=not no_progress,
+            mode=mode,
+        )
+        report = module.run(options)
+        typer.echo(report.table_markdown)
+        if report.comparison:
+            typer.echo("")
+            typer.echo(report.comparison)
+        typer.echo("")
+        for path in report.files:
+            typer.echo(f"wrote {path}")

@@ -1,0 +1,92 @@
+"""The experiment runner (resumable rows, tables) and the metrics, on synthetic data."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from mantagrid.errors import ExperimentError
+from mantagrid.experiments import experiment_module
+from mantagrid.experiments.base import (
+    Trial,
+    markdown_table,
+    mean,
+    paper_reference,
+    run_trials,
+    write_table,
+)
+from mantagrid.experiments.passing import positional_deviation, resample
+
+CALLS: list[str] = []
+
+
+def _square(trial: Trial, runs_dir: Path) -> dict[str, Any]:
+    CALLS.append(trial.key)
+    return {"x": trial.params["x"], "x2": trial.params["x"] ** 2}
+
+
+def test_rows_are_cached_and_a_cut_off_sweep_resumes(tmp_path: Path) -> None:
+    CALLS.clear()
+    trials = [Trial(f"t{i}", {"x": i}, seed=i) for i in range(4)]
+    rows = run_trials(trials[:2], _square, tmp_path, show_progress=False)
+    assert CALLS == ["t0", "t1"]
+    rows = run_trials(trials, _square, tmp_path, show_progress=False)
+    assert CALLS == ["t0", "t1", "t2", "t3"]  # only the missing trials ran
+    assert [r["x2"] for r in rows] == [0, 1, 4, 9]
+    assert [r["trial"] for r in rows] == ["t0", "t1", "t2", "t3"]
+    stored = json.loads((tmp_path / "rows" / "t3.json").read_text())
+    assert stored == {"trial": "t3", "seed": 3, "x": 3, "x2": 9}
+
+
+def test_duplicate_trial_keys_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(ExperimentError, match="unique"):
+        run_trials([Trial("a", {}), Trial("a", {})], _square, tmp_path, show_progress=False)
+
+
+def test_tables_in_markdown_and_csv(tmp_path: Path) -> None:
+    rows = [{"a": 1, "b": 0.123456, "c": None, "d": True}]
+    md, csv_path, table = write_table(
+        tmp_path, "t", ["a", "b", "c", "d"], rows, title="T", command="mantagrid x"
+    )
+    assert table == markdown_table(["a", "b", "c", "d"], rows)
+    assert "| 1 | 0.123 | — | yes |" in md.read_text()
+    assert "`mantagrid x`" in md.read_text()
+    assert csv_path.read_text().splitlines() == ["a,b,c,d", "1,0.123456,,True"]
+
+
+def test_mean_skips_missing_values() -> None:
+    assert mean([1.0, None, 3.0, float("nan")]) == 2.0
+    assert mean([None]) is None
+
+
+def test_paper_reference_is_packaged() -> None:
+    ref = paper_reference()
+    assert ref["experiments"]["target_reaching"]["threshold_m"] == 0.03
+    assert len(ref["interference"]["rows"]) == 8
+
+
+def test_resample_is_uniform_in_arc_length() -> None:
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    pts = resample(path, 5)
+    assert pts is not None
+    np.testing.assert_allclose(pts, [[0, 0], [0.5, 0], [1, 0], [1, 0.5], [1, 1]])
+    assert resample(np.zeros((3, 2))) is None
+
+
+def test_positional_deviation_of_parallel_paths() -> None:
+    """Two straight paths 2 cm apart: each is 1 cm from their mean path."""
+    xs = np.linspace(0, 0.5, 20)
+    a = np.column_stack([xs, np.zeros_like(xs)])
+    b = np.column_stack([xs, np.full_like(xs, 0.02)])
+    assert positional_deviation([a, b]) == pytest.approx(0.01)
+    assert positional_deviation([a, a.copy()]) == pytest.approx(0.0)
+    assert positional_deviation([a]) is None
+
+
+def test_unknown_experiment() -> None:
+    with pytest.raises(ExperimentError, match="available"):
+        experiment_module("nope")
