@@ -56,7 +56,7 @@ class PositionGains:
     kd: float = 0.8
     max_tilt_rad: float = math.radians(20.0)
     integral_limit_rad: float = math.radians(15.0)
-    derivative_filter_s: float = 0.2
+    derivative_filter_s: float = 0.05
     dither_m: float = 0.002
     """α: amplitude of the uniform dither added to every command."""
     max_tilt_rate_rad_s: float = math.radians(60.0)

@@ -1,0 +1,84 @@
+"""The reach executor's logic on the MuJoCo-free mock backend (fast, deterministic)."""
+
+from __future__ import annotations
+
+import pytest
+
+from mantagrid.errors import ConfigError, PointOutsideError
+from mantagrid.layout import Layout
+from mantagrid.objects import get_object
+from mantagrid.planning import ManhattanRouter
+from mantagrid.platform.mock import MockConfig, MockPlatform
+from mantagrid.platform.tracking import TrackerConfig
+from mantagrid.runtime.reach import ReachConfig, ReachProgram, ReachTask, run_reach
+
+LAYOUT = Layout(2, 2)
+# a rigid surface with enough drag that a timed pass stops in the next module
+DRAGGY = MockConfig(drag_per_s=4.0, static_slope=0.02)
+TASK = ReachTask(get_object("sphere"), LAYOUT.module_center(0), (0.3, -0.2))
+
+
+def test_timed_reach_routes_passes_and_positions() -> None:
+    events = []
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        result = run_reach(
+            platform, TASK, ReachConfig(mode="timed"), on_step=lambda o, r, e: events.extend(e)
+        )
+    assert result.success and result.outcome == "reached"
+    assert result.modules_visited == [0, 1, 3]
+    assert result.transfers == 2 and result.retries == 0
+    assert result.final_error_m is not None and result.final_error_m < 0.03
+    kinds = [e.kind for e in events]
+    assert kinds[0] == "route" and kinds[-1] == "reached"
+    assert kinds.count("pass_start") == 2 and kinds.count("pass_end") == 2
+    assert events[0].data["modules"] == [0, 1, 3]
+
+
+def test_the_router_is_pluggable() -> None:
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        result = run_reach(
+            platform, TASK, ReachConfig(mode="timed"), router=ManhattanRouter("rows-first")
+        )
+    assert result.modules_visited[:2] == [0, 2]
+
+
+def test_an_object_sent_off_the_platform_is_lost() -> None:
+    with MockPlatform(LAYOUT) as platform:  # little drag: the pass overshoots off the edge
+        result = run_reach(platform, TASK, ReachConfig(mode="timed"))
+    assert result.outcome == "lost" and not result.success
+
+
+def test_timeout_is_an_outcome() -> None:
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        result = run_reach(platform, TASK, ReachConfig(mode="timed", timeout_s=1.0))
+    assert result.outcome == "timeout"
+    assert result.time_s == pytest.approx(1.1, abs=0.11)
+
+
+def test_stale_tracking_holds_level_then_fails() -> None:
+    config = MockConfig(drag_per_s=4.0, tracker=TrackerConfig(dropout_probability=1.0))
+    requests = []
+    with MockPlatform(LAYOUT, config) as platform:
+        result = run_reach(
+            platform,
+            TASK,
+            ReachConfig(stale_wait_s=0.5),
+            on_step=lambda o, r, e: requests.append(r),
+        )
+    assert result.outcome == "stale_tracking"
+    # while waiting, the program asked for nothing but the level surface
+    assert all(r.role in ("hold", "done") and not r.heights for r in requests)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"mode": "fast"}, {"direction": "up"}, {"threshold_m": 0.0}, {"max_replans": -1}],
+)
+def test_bad_reach_config(kwargs: dict[str, object]) -> None:
+    with pytest.raises(ConfigError):
+        ReachConfig(**kwargs)  # type: ignore[arg-type]
+
+
+def test_a_target_outside_the_workspace_is_refused() -> None:
+    with pytest.raises(PointOutsideError):
+        ReachProgram(LAYOUT, ReachTask(get_object("sphere"), (0.0, 0.0), (2.0, 0.0)))
