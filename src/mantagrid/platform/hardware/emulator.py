@@ -1,0 +1,357 @@
+"""Firmware in the loop: build and run the board emulator (the real firmware on the host).
+
+:func:`build_emulator` compiles ``firmware/`` (the sketch, its sources and the host shim in
+``firmware/host``) with the host C++ compiler into a cache folder, once per change of the
+sources, compiler or flags. :class:`EmulatedBoard` runs one emulator process, which serves
+the board's serial line on a pseudo-terminal (a path pyserial opens like a device) or on a
+TCP port (``socket://127.0.0.1:<port>``)::
+
+    with EmulatedBoard("A3", axes=1) as board:
+        bus = ActuatorBus(config_with_port(board.url))   # any pyserial-openable URL
+        ...
+        board.kill()        # the board "disappears" mid-test: BoardDisconnectedError
+
+Environment: ``MANTAGRID_FIRMWARE_DIR`` (where ``firmware/`` is, when not in a checkout),
+``MANTAGRID_EMULATOR_BUILD_DIR`` (the cache folder), ``CXX`` (the compiler).
+POSIX only (pseudo-terminals, ``fork``/``exec``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import selectors
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Literal
+
+from mantagrid.errors import HardwareError
+
+EMULATOR_NAME = "mantagrid-emulator"
+TESTS_NAME = "mantagrid-firmware-tests"
+CXX_FLAGS = ("-std=c++17", "-O2", "-Wall", "-Wextra")
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """A compiled host program."""
+
+    executable: Path
+    warnings: str
+    """What the compiler printed (empty for a warning-free build)."""
+    cached: bool
+    """True if the sources were unchanged and the earlier build was reused."""
+
+
+def firmware_dir() -> Path:
+    """The ``firmware/`` folder: ``$MANTAGRID_FIRMWARE_DIR`` or the one in this checkout."""
+    env = os.environ.get("MANTAGRID_FIRMWARE_DIR")
+    path = Path(env) if env else Path(__file__).resolve().parents[4] / "firmware"
+    if not (path / "src" / "board.cpp").is_file():
+        raise HardwareError(
+            f"firmware sources not found in {path}; run from a mantagrid checkout or set "
+            "MANTAGRID_FIRMWARE_DIR to its firmware/ folder"
+        )
+    return path
+
+
+def default_build_dir(firmware: Path) -> Path:
+    """``$MANTAGRID_EMULATOR_BUILD_DIR``, else ``build/firmware-emulator`` of the checkout."""
+    env = os.environ.get("MANTAGRID_EMULATOR_BUILD_DIR")
+    if env:
+        return Path(env)
+    repo = firmware.parent
+    if (repo / "pyproject.toml").is_file() and os.access(repo, os.W_OK):
+        return repo / "build" / "firmware-emulator"
+    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return cache / "mantagrid" / "firmware-emulator"
+
+
+def find_compiler(compiler: str | None = None) -> str:
+    """The C++ compiler: ``compiler``, ``$CXX``, or the first of g++, c++, clang++ on PATH."""
+    candidates = [compiler] if compiler else []
+    if os.environ.get("CXX"):
+        candidates.append(os.environ["CXX"])
+    candidates += ["g++", "c++", "clang++"]
+    for candidate in candidates:
+        found = shutil.which(candidate) if candidate else None
+        if found:
+            return found
+    raise HardwareError(
+        "no C++ compiler found (tried $CXX, g++, c++, clang++): the firmware emulator is "
+        "built from source; install one, e.g. apt-get install g++"
+    )
+
+
+def _sources(
+    firmware: Path, target: Literal["emulator", "tests"]
+) -> tuple[list[Path], Path | None]:
+    """(C++ files to compile, the sketch if the target needs it)."""
+    src = sorted((firmware / "src").glob("*.cpp"))
+    host = firmware / "host"
+    if target == "emulator":
+        files = [
+            *src,
+            host / "arduino_shim.cpp",
+            host / "sim_motor.cpp",
+            host / "emulator_main.cpp",
+        ]
+        return files, firmware / "mantagrid_actuator" / "mantagrid_actuator.ino"
+    return [*src, host / "sim_motor.cpp", host / "test_firmware.cpp"], None
+
+
+def _digest(firmware: Path, compiler: str) -> str:
+    h = hashlib.sha256()
+    files = sorted(
+        [
+            *(firmware / "src").glob("*.[ch]*"),
+            *(firmware / "host").glob("*.[ch]*"),
+            firmware / "mantagrid_actuator" / "mantagrid_actuator.ino",
+        ]
+    )
+    for path in files:
+        h.update(path.relative_to(firmware).as_posix().encode())
+        h.update(path.read_bytes())
+    h.update(" ".join(CXX_FLAGS).encode())
+    try:
+        version = subprocess.run(
+            [compiler, "--version"], capture_output=True, text=True, timeout=30, check=False
+        ).stdout
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise HardwareError(f"cannot run the C++ compiler {compiler}: {exc}") from exc
+    h.update(compiler.encode() + version.encode())
+    return h.hexdigest()[:16]
+
+
+def build_target(
+    target: Literal["emulator", "tests"] = "emulator",
+    *,
+    firmware: Path | None = None,
+    build_dir: Path | None = None,
+    compiler: str | None = None,
+    timeout_s: float = 300.0,
+) -> BuildResult:
+    """Compile the emulator or the firmware unit tests (cached by a hash of the inputs)."""
+    firmware = firmware or firmware_dir()
+    cxx = find_compiler(compiler)
+    folder = (build_dir or default_build_dir(firmware)) / _digest(firmware, cxx)
+    name = EMULATOR_NAME if target == "emulator" else TESTS_NAME
+    executable = folder / name
+    log = folder / f"{name}.log"
+    if executable.is_file() and os.access(executable, os.X_OK):
+        warnings = log.read_text() if log.is_file() else ""
+        return BuildResult(executable=executable, warnings=warnings, cached=True)
+    folder.mkdir(parents=True, exist_ok=True)
+    files, sketch = _sources(firmware, target)
+    partial = folder / f".{name}.{os.getpid()}.tmp"
+    command = [
+        cxx,
+        *CXX_FLAGS,
+        f"-I{firmware / 'src'}",
+        f"-I{firmware / 'host'}",
+        f"-I{firmware}",
+        "-o",
+        str(partial),
+        *map(str, files),
+    ]
+    if sketch is not None:
+        command += ["-x", "c++", str(sketch), "-x", "none"]
+    try:
+        done = subprocess.run(
+            command, capture_output=True, text=True, timeout=timeout_s, check=False
+        )
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        raise HardwareError(f"building the firmware {target} failed: {exc}") from exc
+    output = (done.stdout + done.stderr).strip()
+    if done.returncode != 0:
+        partial.unlink(missing_ok=True)
+        raise HardwareError(f"building the firmware {target} failed:\n{output[-4000:]}")
+    log.write_text(output)
+    os.replace(partial, executable)  # atomic: a parallel build of the same inputs is harmless
+    return BuildResult(executable=executable, warnings=output, cached=False)
+
+
+def build_emulator(
+    *, firmware: Path | None = None, build_dir: Path | None = None, compiler: str | None = None
+) -> Path:
+    """Build (or reuse) the emulator executable and return its path."""
+    return build_target(
+        "emulator", firmware=firmware, build_dir=build_dir, compiler=compiler
+    ).executable
+
+
+class EmulatedBoard:
+    """One emulator process serving one board's serial line (a context manager).
+
+    ``stall``: axis -> hardware height (m) above which upward steps are lost (``None``: all
+    upward steps, from the start). ``lost_encoder``: axis -> seconds after start when its
+    AS5600 stops answering. ``start_m``: axis -> carriage start height above the bottom stop.
+    """
+
+    def __init__(
+        self,
+        board_id: str = "A0",
+        axes: int = 1,
+        *,
+        transport: Literal["pty", "tcp"] = "pty",
+        watchdog_ms: int | None = None,
+        boot_ms: int = 100,
+        reset_on_open: bool = True,
+        baud_limit: bool = True,
+        stall: Mapping[int, float | None] | None = None,
+        lost_encoder: Mapping[int, float] | None = None,
+        start_m: Mapping[int, float] | None = None,
+        noise_counts: int = 1,
+        seed: int = 1,
+        executable: Path | None = None,
+        startup_timeout_s: float = 10.0,
+        extra_args: Sequence[str] = (),
+    ) -> None:
+        if transport not in ("pty", "tcp"):
+            raise HardwareError(f"transport must be 'pty' or 'tcp', got {transport!r}")
+        self.board_id = board_id
+        self.axes = axes
+        self.transport = transport
+        self.startup_timeout_s = startup_timeout_s
+        self._executable = executable
+        args = ["--id", board_id, "--axes", str(axes), "--boot-ms", str(boot_ms)]
+        args += ["--tcp", "0"] if transport == "tcp" else ["--pty"]
+        args += ["--noise", str(noise_counts), "--seed", str(seed)]
+        if watchdog_ms is not None:
+            args += ["--watchdog-ms", str(watchdog_ms)]
+        if not reset_on_open:
+            args.append("--no-reset-on-open")
+        if not baud_limit:
+            args.append("--no-baud-limit")
+        for axis, height in (stall or {}).items():
+            args += ["--stall", str(axis) if height is None else f"{axis}:{height * 1e6:.0f}"]
+        for axis, after_s in (lost_encoder or {}).items():
+            args += ["--lost-encoder", f"{axis}:{after_s * 1e3:.0f}"]
+        for axis, height in (start_m or {}).items():
+            args += ["--start-um", f"{axis}:{height * 1e6:.0f}"]
+        self._args = [*args, *extra_args]
+        self._process: subprocess.Popen[bytes] | None = None
+        self._stderr: IO[bytes] | None = None
+        self._url: str | None = None
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> EmulatedBoard:
+        """Start the process and wait for its ``PTY``/``TCP`` line."""
+        if self._process is not None:
+            raise HardwareError(f"emulated board {self.board_id} is already running")
+        executable = self._executable or build_emulator()
+        self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 - lives as long as the process
+        self._process = subprocess.Popen(
+            [str(executable), *self._args],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=self._stderr,
+        )
+        try:
+            self._url = self._read_endpoint()
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def _read_endpoint(self) -> str:
+        assert self._process is not None and self._process.stdout is not None
+        stdout = self._process.stdout
+        deadline = time.monotonic() + self.startup_timeout_s
+        line = b""
+        with selectors.DefaultSelector() as selector:
+            selector.register(stdout, selectors.EVENT_READ)
+            while not line.endswith(b"\n"):
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    raise HardwareError(
+                        f"emulated board {self.board_id} did not start within "
+                        f"{self.startup_timeout_s:g} s{self._stderr_tail()}"
+                    )
+                if not selector.select(remaining):
+                    continue
+                chunk = os.read(stdout.fileno(), 1)
+                if not chunk:
+                    self._process.wait(timeout=5)
+                    raise HardwareError(
+                        f"emulated board {self.board_id} exited with code "
+                        f"{self._process.returncode} before serving{self._stderr_tail()}"
+                    )
+                line += chunk
+        kind, _, value = line.decode(errors="replace").strip().partition(" ")
+        if kind == "PTY" and value:
+            return value
+        if kind == "TCP" and value.isdigit():
+            return f"socket://127.0.0.1:{value}"
+        raise HardwareError(f"emulated board {self.board_id} printed {line!r}, not PTY/TCP")
+
+    def _stderr_tail(self) -> str:
+        if self._stderr is None:
+            return ""
+        try:
+            self._stderr.seek(0)
+            text = self._stderr.read().decode(errors="replace").strip()
+        except (OSError, ValueError):
+            return ""
+        return f": {text[-2000:]}" if text else ""
+
+    @property
+    def url(self) -> str:
+        """What ``serial.serial_for_url`` opens: a pty path or ``socket://127.0.0.1:<port>``."""
+        if self._url is None:
+            raise HardwareError(f"emulated board {self.board_id} is not started")
+        return self._url
+
+    @property
+    def pid(self) -> int | None:
+        return self._process.pid if self._process is not None else None
+
+    @property
+    def running(self) -> bool:
+        return self._process is not None and self._process.poll() is None
+
+    def kill(self) -> None:
+        """Kill the process at once (the board vanishes, as when its USB cable is pulled)."""
+        if self._process is not None and self._process.poll() is None:
+            self._process.kill()
+            self._process.wait(timeout=5)
+
+    def close(self) -> None:
+        """Stop the process (SIGTERM, then SIGKILL) and release its pipes."""
+        process, self._process = self._process, None
+        if process is not None:
+            if process.poll() is None:
+                process.send_signal(signal.SIGTERM)
+                try:
+                    process.wait(timeout=2)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait(timeout=5)
+            if process.stdout is not None:
+                process.stdout.close()
+        if self._stderr is not None:
+            self._stderr.close()
+            self._stderr = None
+
+    def __enter__(self) -> EmulatedBoard:
+        if self._process is None:
+            self.start()
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"EmulatedBoard({self.board_id!r}, axes={self.axes}, url={self._url!r})"
