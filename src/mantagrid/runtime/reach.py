@@ -89,6 +89,9 @@ class ReachConfig:
     ramp_time_s: float = 2.0
     """Closed loop: time the slope takes to grow from level to ``h_raise``."""
     pass_speed_mps: float = 0.15
+    far_side_fraction: float = 0.5
+    """Closed loop: the destination's own actuators go to −fraction × h (the timed rule is 1:
+    the slope continues; 0 makes a valley at the boundary that long objects cannot leave)."""
     """Closed loop: the speed across the boundary the slope is regulated to."""
     closed_loop_h_raise_m: float = 0.12
     """Closed loop: height the slope ramps to on the first attempt."""
@@ -455,7 +458,7 @@ class ReachProgram:
                 h *= 0.5
             else:
                 h = max(0.0, h - 0.5 * rate * self.period_s)
-            heights = self._pass_heights(src, dst, h, far_side_m=0.0)
+            heights = self._pass_heights(src, dst, h, far_side_m=-cfg.far_side_fraction * h)
             yield from self._step("pass", self._steer(src, dst, heights))
             elapsed += self.period_s
             if self._past_boundary(src, dst) >= cfg.handover_margin_m:
@@ -560,6 +563,18 @@ class ReachProgram:
             and self._speed() < self.config.settle_speed_mps
         )
 
+    def _final_positioning(self) -> Generator[ActuatorRequest, Observation, bool]:
+        """Position control on the target module until settled; False if the object left it."""
+        self._event("phase", f"position control in M{self.target_module}", phase="position")
+        self._controller(self.target_module).reset()
+        settled_for = 0.0
+        while settled_for < self.config.settle_time_s:
+            if self._module_now() != self.target_module:
+                return False
+            yield from self._position(self.target_module, self.task.target, "position")
+            settled_for = settled_for + self.period_s if self._settled_at_target() else 0.0
+        return True
+
     def _reach(self) -> Generator[ActuatorRequest, Observation, None]:
         while True:
             module = self._module_now()
@@ -577,19 +592,8 @@ class ReachProgram:
                 if module != dst:
                     replan = True
                     break
-            if not replan:
-                self._event("phase", f"position control in M{self.target_module}", phase="position")
-                controller = self._controller(self.target_module)
-                controller.reset()
-                settled_for = 0.0
-                while settled_for < self.config.settle_time_s:
-                    if self._module_now() != self.target_module:
-                        replan = True
-                        break
-                    yield from self._position(self.target_module, self.task.target, "position")
-                    settled_for = settled_for + self.period_s if self._settled_at_target() else 0
-                if not replan:
-                    return
+            if not replan and (yield from self._final_positioning()):
+                return
             self.replans += 1
             self._event("replan", f"{self.name} is in M{self._module_now()}; planning again")
             if self.replans > self.config.max_replans:
