@@ -12,7 +12,7 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ("reach", "experiment", "mocap")
+COMMAND_MODULES: tuple[str, ...] = ("reach", "experiment", "mocap", "hardware")
 
 
 def register_all(app: typer.Typer) -> None:

@@ -1,4 +1,5 @@
-"""Backends by name: ``sim`` (MuJoCo fabric), ``mock`` (rigid surface, no MuJoCo), and any
+"""Backends by name: ``sim`` (MuJoCo fabric), ``mock`` (rigid surface, no MuJoCo),
+``hardware`` (actuator boards and motion capture, configured by a platform YAML), and any
 backend a package registers. The CLI's ``--backend`` option looks names up here.
 
 A factory takes the layout and a mapping of backend options (for instance the hardware
@@ -62,5 +63,22 @@ def _mock(layout: Layout, options: Mapping[str, Any]) -> Platform:
     return MockPlatform(layout)
 
 
+def _hardware(layout: Layout, options: Mapping[str, Any]) -> Platform:
+    unknown = sorted(k for k, v in options.items() if k != "config" and v is not None)
+    if unknown:
+        raise ConfigError(f"the hardware backend takes no option {', '.join(unknown)}")
+    path = options.get("config")
+    if path is None:
+        raise ConfigError(
+            "the hardware backend needs --config FILE: the platform YAML with the boards, "
+            "the mocap and the platform settings (see examples/hardware/platform-2x2.yaml)"
+        )
+    from mantagrid.platform.hardware.platform import HardwarePlatform
+    from mantagrid.platform.hardware.platform_config import load_platform_config
+
+    return HardwarePlatform(layout, load_platform_config(path))
+
+
 register_backend("sim", _sim)
 register_backend("mock", _mock)
+register_backend("hardware", _hardware)

@@ -18,7 +18,7 @@ board at connect). The platform height relative to rest is ``h = p + offset_m``,
 default offset of -0.2 m maps the 0.4 m stroke onto the platform's +-0.2 m. Soft limits
 are in the hardware frame ``p``.
 
-Other top-level keys are refused (a typo must not pass silently), except ``mocap``, which
+Other top-level keys are refused (a typo must not pass silently), except ``mocap`` and ``platform``, which
 belongs to the motion-capture configuration and is not validated here.
 """
 
@@ -137,6 +137,7 @@ class HardwareConfig(BaseModel):
     watchdog_s: float = Field(0.5, ge=0.05, le=60.0, description="Board command watchdog")
     poll_rate_hz: float = Field(20.0, ge=0.5, le=1000.0, description="State polling rate")
     mocap: Any = Field(None, description="Motion-capture settings (validated elsewhere)")
+    platform: Any = Field(None, description="Platform settings (validated elsewhere)")
 
     @model_validator(mode="after")
     def _consistent(self) -> HardwareConfig:
