@@ -61,7 +61,13 @@ PassMode = Literal["timed", "closed-loop"]
 PASS_MODES: tuple[PassMode, ...] = ("timed", "closed-loop")
 
 Outcome = Literal[
-    "reached", "lost", "stale_tracking", "timeout", "retries_exhausted", "replans_exhausted"
+    "reached",
+    "lost",
+    "stale_tracking",
+    "timeout",
+    "retries_exhausted",
+    "replans_exhausted",
+    "plan_failed",
 ]
 
 LOST_EVENTS = frozenset({"object_off_platform", "object_below_fabric"})
@@ -92,6 +98,9 @@ class ReachConfig:
     far_side_fraction: float = 0.5
     """Closed loop: the destination's own actuators go to −fraction × h (the timed rule is 1:
     the slope continues; 0 makes a valley at the boundary that long objects cannot leave)."""
+    far_side_max_fraction: float = 1.0
+    """Closed loop: an object stalled near the boundary deepens the destination side (by
+    0.05 × h per step) up to this fraction, so it slides out of the boundary's valley."""
     """Closed loop: the speed across the boundary the slope is regulated to."""
     closed_loop_h_raise_m: float = 0.12
     """Closed loop: height the slope ramps to on the first attempt."""
@@ -443,6 +452,7 @@ class ReachProgram:
         h = 0.0
         elapsed = 0.0
         crossed = False
+        far_fraction = cfg.far_side_fraction
         progress: deque[float] = deque(maxlen=max(2, int(round(1.0 / self.period_s))))
         while elapsed < window_s or (
             elapsed < cfg.closed_loop_window_max_factor * window_s
@@ -458,7 +468,12 @@ class ReachProgram:
                 h *= 0.5
             else:
                 h = max(0.0, h - 0.5 * rate * self.period_s)
-            heights = self._pass_heights(src, dst, h, far_side_m=-cfg.far_side_fraction * h)
+            # stuck in the valley along the boundary (a slider, a long object): deepen the
+            # destination side until the slope runs on past the boundary
+            near = self._past_boundary(src, dst) > -(self.task.obj.footprint_radius_m + 0.03)
+            if near and self._speed() < 0.02:
+                far_fraction = min(cfg.far_side_max_fraction, far_fraction + 0.05)
+            heights = self._pass_heights(src, dst, h, far_side_m=-far_fraction * h)
             yield from self._step("pass", self._steer(src, dst, heights))
             elapsed += self.period_s
             if self._past_boundary(src, dst) >= cfg.handover_margin_m:
