@@ -1,0 +1,56 @@
+"""Shared-actuator interference on the simulated 2x2 fabric (experiment ``interference``).
+
+What is asserted was measured to hold for seeds 0, 1 and 2 (docs/interference.md); the test
+runs seed 0 to stay under a minute.
+
+* Target reaching on M0 with a passive sphere on M2: the sphere sits in the sag of its module
+  and barely moves (RMSE_xy 0.6-1.3 mm without compensation, 0.8-2.1 mm with ``level``), so
+  *neither* ``level`` nor ``stabilise`` reduces its RMSE here: we do not assert the paper's
+  reduction. The paper's ``stabilise`` (+0.15 m) tilts M2 so much that the sphere leaves it
+  (RMSE 0.40 m in every seed).
+* Opposite passing with a 0.15 m slope: without compensation the sphere leaves the platform
+  (every seed); ``level`` keeps it within about 1 cm.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from mantagrid.experiments.base import Trial
+from mantagrid.experiments.interference import run_trial
+
+pytestmark = pytest.mark.sim
+
+
+def _run(tmp_path: Path, scenario: str, strategy: str, seed: int = 0) -> dict[str, Any]:
+    params = {"scenario": scenario, "object": "sphere", "strategy": strategy}
+    return run_trial(Trial(f"{scenario}-{strategy}", params, seed), tmp_path)
+
+
+def test_target_reaching_beside_a_passive_sphere(tmp_path: Path) -> None:
+    none = _run(tmp_path, "target_adjacent", "none")
+    level = _run(tmp_path, "target_adjacent", "level")
+    stabilise = _run(tmp_path, "target_adjacent", "stabilise")
+    assert none["active_outcomes"] == ["reached"]
+    # the sag of the passive module holds the sphere: millimetres, with or without level
+    for row in (none, level):
+        assert not row["lost"]
+        assert row["rmse"] < 0.005 and row["d_max"] < 0.01
+    # the paper's fixed raise of M2's free actuators (+0.15 m) rolls the sphere out of M2
+    assert stabilise["lost"] and stabilise["rmse"] > 0.1
+    # the strategy is recorded in the run folder's config
+    config = yaml.safe_load((Path(stabilise["run_dir"]) / "config.yaml").read_text())
+    assert config["compensation"]["strategy"] == "stabilise"
+    assert config["compensation"]["height_m"] == pytest.approx(0.15)
+
+
+def test_opposite_passing_loses_the_sphere_unless_compensated(tmp_path: Path) -> None:
+    none = _run(tmp_path, "passing_opposite_h0.15", "none")
+    level = _run(tmp_path, "passing_opposite_h0.15", "level")
+    assert none["lost"] and none["off_platform"]
+    assert not level["lost"]
+    assert level["rmse"] is not None and level["rmse"] < 0.01 and level["d_max"] < 0.03
