@@ -40,10 +40,16 @@ def test_target_reaching_quick(tmp_path: Path) -> None:
     assert {(r["mode"], r["object"]) for r in rows} == {
         (m, o) for m in ("timed", "closed-loop") for o in ("sphere", "puck")
     }
-    # every trial reached its target, within the 0.03 m threshold
+    # the closed-loop transfer gets both objects there (the paper's timed passing loses the
+    # puck on this fabric model: docs/results/target-reaching); a success is always within
+    # the threshold, and every row says how the trial ended
+    outcomes = {"reached", "lost", "stale_tracking", "timeout", "retries_exhausted"}
     for row in rows:
-        assert row["success"] == "True", row
-        assert float(row["final_error_m"]) < 0.03
+        assert row["outcome"] in outcomes, row
+        assert (row["success"] == "True") == (row["outcome"] == "reached")
+        if row["success"] == "True":
+            assert float(row["final_error_m"]) < 0.03
+    assert all(r["success"] == "True" for r in rows if r["mode"] == "closed-loop")
     assert (out / "target-reaching.png").stat().st_size > 20_000
     assert len(list((out / "rows").glob("*.json"))) == 4
     assert len(list((out / "runs").iterdir())) == 4

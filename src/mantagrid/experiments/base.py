@@ -230,6 +230,18 @@ def paper_reference() -> dict[str, Any]:
     return data
 
 
+def command_line(name: str, options: ExperimentOptions) -> str:
+    """The ``mantagrid experiment`` command that reproduces a table (without ``--out``)."""
+    parts = ["mantagrid experiment", name]
+    if options.quick:
+        parts.append("--quick")
+    if options.grid:
+        parts.append(f"--grid {options.grid}")
+    if options.mode:
+        parts.append(f"--mode {options.mode}")
+    return " ".join(parts)
+
+
 def mean(values: Sequence[float | None]) -> float | None:
     finite = [v for v in values if v is not None and math.isfinite(v)]
     return sum(finite) / len(finite) if finite else None

@@ -18,6 +18,7 @@ from mantagrid.experiments.base import (
     ExperimentOptions,
     ExperimentReport,
     Trial,
+    command_line,
     mean,
     paper_reference,
     run_trials,
@@ -95,7 +96,7 @@ def run(options: ExperimentOptions) -> ExperimentReport:
         "retries",
         "outcome",
     ]
-    command = f"mantagrid experiment {NAME}" + (" --quick" if options.quick else "")
+    command = command_line(NAME, options)
     notes = (
         f"Paper (2x2 hardware): {ref['claim']}. Raising A4 gives the larger square, raising "
         "the outer actuator the smaller one (our `right` and `left` on this anticlockwise "

@@ -71,6 +71,7 @@ from mantagrid.experiments.base import (
     ExperimentOptions,
     ExperimentReport,
     Trial,
+    command_line,
     fmt,
     mean,
     paper_reference,
@@ -980,7 +981,7 @@ def run(options: ExperimentOptions) -> ExperimentReport:
         show_progress=options.show_progress,
         description=NAME,
     )
-    command = f"mantagrid experiment {NAME}" + (" --quick" if options.quick else "")
+    command = command_line(NAME, options)
     if options.grid:
         command += f" --grid {options.grid}"
     paper_rows = [r for r in rows if r["grid"] == "2x2"]

@@ -19,6 +19,7 @@ from mantagrid.experiments.base import (
     ExperimentOptions,
     ExperimentReport,
     Trial,
+    command_line,
     mean,
     paper_reference,
     run_trials,
@@ -125,7 +126,7 @@ def run(options: ExperimentOptions) -> ExperimentReport:
                 "retries": sum(r["retries"] for r in group),
             }
         )
-    command = f"mantagrid experiment {NAME}" + (" --quick" if options.quick else "")
+    command = command_line(NAME, options)
     notes = (
         "Paper (2x2 hardware): mean positional deviation across trials within "
         f"{ref['mean_positional_deviation_m']['max']} m for every object. "

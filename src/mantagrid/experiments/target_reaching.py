@@ -15,6 +15,7 @@ from mantagrid.experiments.base import (
     ExperimentOptions,
     ExperimentReport,
     Trial,
+    command_line,
     mean,
     paper_reference,
     run_trials,
@@ -126,7 +127,7 @@ def run(options: ExperimentOptions) -> ExperimentReport:
         "Final error: distance from the target when the task ended (reached = within the "
         "threshold for 1 s at under 5 cm/s)."
     )
-    command = f"mantagrid experiment {NAME}" + (" --quick" if options.quick else "")
+    command = command_line(NAME, options)
     md, csv_path, table = write_table(
         out_dir, "trials", columns, rows, title="Target reaching: every trial", command=command
     )
