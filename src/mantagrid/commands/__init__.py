@@ -12,7 +12,7 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ("reach", "experiment", "mocap", "hardware")
+COMMAND_MODULES: tuple[str, ...] = ("reach", "run", "experiment", "mocap", "hardware", "plan")
 
 
 def register_all(app: typer.Typer) -> None:

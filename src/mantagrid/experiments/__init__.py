@@ -15,6 +15,7 @@ EXPERIMENTS: dict[str, str] = {
     "passing": "mantagrid.experiments.passing",
     "directional": "mantagrid.experiments.directional",
     "target-reaching": "mantagrid.experiments.target_reaching",
+    "multi-object": "mantagrid.experiments.multi_object",
     "interference": "mantagrid.experiments.interference",
 }
 

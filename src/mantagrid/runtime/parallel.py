@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Generator, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from mantagrid.control.arbiter import ActuatorRequest as WriteRequest
 from mantagrid.control.arbiter import ArbitrationRecord, Role, arbitrate
+from mantagrid.control.position import PositionController
 from mantagrid.errors import ConfigError, PlanningError
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
@@ -105,13 +106,29 @@ class FollowerProgram(ReachProgram):
         self.done_step = -1
         """The last plan step this follower has completed."""
         self.deviated = False
+        self._holders: dict[int, PositionController] = {}
 
     def _hold(self, module: int) -> Generator[ActuatorRequest, Observation, None]:
-        """Wait for the barrier, keeping the object at its module's centre."""
+        """Wait for the barrier, keeping the object at its module's centre.
+
+        A PD without the integral: a neighbour's pass takes this module's shared actuators
+        (the arbiter gives passing priority), and an integral would wind up meanwhile and
+        fling the object when the actuators come back.
+        """
         target = (
             self.task.target if module == self.target_module else self.layout.module_center(module)
         )
-        yield from self._position(module, target, "hold")
+        if module not in self._holders:
+            self._holders[module] = PositionController(
+                self.layout,
+                module,
+                replace(self.gains, ki=0.0),
+                period_s=self.period_s,
+                stroke_m=self.stroke_m,
+                seed=self.seed * 1000 + module + 700,
+            )
+        step = self._holders[module].step(self._xy(), target)
+        yield from self._step("hold", step.commands)
 
     def _reach(self) -> Generator[ActuatorRequest, Observation, None]:
         for t in range(len(self.path) - 1):
@@ -189,10 +206,20 @@ def run_parallel(
     policy: SeparationPolicy | str = "same-module",
     seed: int = 0,
     max_replans: int = 3,
+    compensation: str = "level",
     on_step: StepHook | None = None,
     on_event: Callable[[str, TaskEvent], None] | None = None,
 ) -> MultiResult:
-    """Reset ``platform`` with every object at its start and run all tasks in parallel."""
+    """Reset ``platform`` with every object at its start and run all tasks in parallel.
+
+    ``compensation`` names a strategy of :mod:`mantagrid.control.compensation` applied while
+    any object is being passed: the free actuators of the modules where other objects rest
+    (waiting for the barrier, or finished) are set to contain the disturbance (``level``
+    keeps their planes; ``none`` leaves them to the resting objects' own controllers).
+    """
+    from mantagrid.control.compensation import get_strategy
+
+    strategy = get_strategy(compensation)
     layout = platform.layout
     config = config or ReachConfig()
     names = [t.name for t in tasks]
@@ -301,7 +328,19 @@ def run_parallel(
                         base[2] + entry.program.visited,
                     )
                     entry.gen.close()
-                clock, live = start_programs()
+                try:
+                    clock, live = start_programs()
+                except PlanningError as err:
+                    all_events.append(
+                        TaskEvent(observation.time_s, "plan_failed", f"cannot replan: {err}")
+                    )
+                    for name in names:
+                        if name not in results and not by_name[name].parked:
+                            results[name] = _unfinished(
+                                name, by_name[name], observation, carried, "plan_failed"
+                            )
+                    live = {}
+                    break
                 seen.clear()
                 continue
             clock.step += 1
@@ -317,6 +356,9 @@ def run_parallel(
             for name, req in requests.items()
             if req.heights and name in live
         ]
+        writes += _compensation_writes(
+            strategy, layout, writes, live, results, observation, platform, by_name
+        )
         decision = arbitrate(writes)
         arbitrations += len(decision.records)
         commands = np.array(platform.level(), dtype=float)
@@ -327,7 +369,9 @@ def run_parallel(
             on_step(observation, requests, list(decision.records))
     for name in names:
         if name not in results and not by_name[name].parked:
-            results[name] = _unfinished(name, by_name[name], observation, layout, carried)
+            results[name] = _unfinished(
+                name, by_name[name], observation, carried, "replans_exhausted"
+            )
     return MultiResult(
         results={n: results[n] for n in names if n in results},
         plans=plans,
@@ -335,6 +379,56 @@ def run_parallel(
         time_s=observation.time_s - t0,
         events=all_events,
     )
+
+
+def _compensation_writes(
+    strategy: Any,
+    layout: Layout,
+    writes: list[WriteRequest],
+    live: Mapping[str, _Live],
+    results: Mapping[str, ReachResult],
+    observation: Observation,
+    platform: Platform,
+    by_name: Mapping[str, ObjectTask],
+) -> list[WriteRequest]:
+    """Compensation requests for the modules of resting objects while a pass is under way."""
+    passing = [w for w in writes if w.role == "passing"]
+    if not passing or strategy.name == "none":
+        return []
+    active_modules: set[int] = set()
+    commands: dict[int, float] = {}
+    for write in passing:
+        commands.update(write.heights)
+        for module in range(layout.n_modules):
+            if set(layout.actuators_of(module)) <= set(write.heights):
+                active_modules.add(module)
+    resting = {w.writer for w in writes if w.role == "hold"} | {
+        name for name in results if name not in live
+    }
+    resting |= {name for name, task in by_name.items() if task.parked}
+    touched = {n for m in active_modules for n in layout.neighbours(m)} - active_modules
+    passive: set[int] = set()
+    for name in resting:
+        pose = observation.objects.get(name)
+        here = layout.module_at(*pose.xy) if pose is not None and pose.valid else None
+        if here is not None and here in touched:
+            passive.add(here)
+    if not passive:
+        return []
+    heights = strategy.compensate(
+        layout,
+        sorted(active_modules),
+        commands,
+        passive=sorted(passive),
+        stroke_m=(platform.limits.lower_m, platform.limits.upper_m),
+        occupied=sorted(passive),
+    )
+    out = []
+    for module in sorted(passive):
+        own = {a: h for a, h in heights.items() if a in layout.actuators_of(module)}
+        if own:
+            out.append(WriteRequest("compensation", "compensation", module, own))
+    return out
 
 
 def _role(role: str) -> Role:
@@ -364,12 +458,11 @@ def _unfinished(
     name: str,
     task: ObjectTask,
     observation: Observation,
-    layout: Layout,
     carried: Mapping[str, tuple[int, int, list[int]]],
+    outcome: Outcome,
 ) -> ReachResult:
     pose = observation.objects[name]
     x, y = pose.xy
-    outcome: Outcome = "replans_exhausted"
     transfers, retries, visited = carried.get(name, (0, 0, []))
     return ReachResult(
         object_name=name,

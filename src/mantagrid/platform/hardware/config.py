@@ -18,8 +18,9 @@ board at connect). The platform height relative to rest is ``h = p + offset_m``,
 default offset of -0.2 m maps the 0.4 m stroke onto the platform's +-0.2 m. Soft limits
 are in the hardware frame ``p``.
 
-Other top-level keys are refused (a typo must not pass silently), except ``mocap`` and ``platform``, which
-belongs to the motion-capture configuration and is not validated here.
+Other top-level keys are refused (a typo must not pass silently), except ``mocap`` and
+``platform``, which belong to the motion-capture and platform configurations and are
+validated elsewhere.
 """
 
 from __future__ import annotations

@@ -1,0 +1,80 @@
+"""``mantagrid run``: several objects to their targets at once, on one platform."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from mantagrid.commands.common import GridOption, JsonOption, print_json
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def run(
+        tasks: Annotated[
+            Path, typer.Option("--tasks", help="JSON list of {object, start, target}")
+        ],
+        grid: GridOption = "2x2",
+        policy: Annotated[
+            str, typer.Option("--policy", help="same-module, edge-adjacent or diagonal")
+        ] = "same-module",
+        mode: Annotated[str, typer.Option("--mode", help="timed or closed-loop")] = "closed-loop",
+        seed: Annotated[int, typer.Option("--seed")] = 0,
+        timeout_s: Annotated[float, typer.Option("--timeout-s")] = 120.0,
+        runs_dir: Annotated[Path, typer.Option("--runs-dir")] = Path("runs"),
+        backend: Annotated[str, typer.Option("--backend", help="sim, mock or hardware")] = "sim",
+        config: Annotated[Path | None, typer.Option("--config")] = None,
+        as_json: JsonOption = False,
+    ) -> None:
+        """Plan conflict-free module paths and run every object's controllers in parallel."""
+        from mantagrid.layout import Layout
+        from mantagrid.planning import SeparationPolicy
+        from mantagrid.platform.registry import create_platform
+        from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
+        from mantagrid.runtime.reach import ReachConfig
+        from mantagrid.runtime.task_file import load_tasks
+
+        layout = Layout.from_grid(grid)
+        object_tasks = load_tasks(tasks, layout)
+        SeparationPolicy.parse(policy)  # a bad policy fails before the platform is built
+        reach_config = ReachConfig(mode=mode, timeout_s=timeout_s)  # type: ignore[arg-type]
+        options = MultiJobOptions(
+            tasks=object_tasks,
+            config=reach_config,
+            policy=policy,
+            seed=seed,
+            runs_dir=runs_dir,
+            name=f"run-{len(object_tasks)}-objects",
+            show_progress=not as_json,
+        )
+        with create_platform(backend, layout, {"config": config}) as platform:
+            result, run_dir = run_multi_job(platform, options)
+        report: list[dict[str, Any]] = [
+            {
+                "object": r.object_name,
+                "success": r.success,
+                "final_error_m": r.final_error_m,
+                "time_s": r.time_s,
+                "modules_visited": r.modules_visited,
+                "transfers": r.transfers,
+                "retries": r.retries,
+                "outcome": r.outcome,
+                "run_dir": str(run_dir),
+            }
+            for r in result.results.values()
+        ]
+        if as_json:
+            print_json(report)
+        else:
+            for row in report:
+                error = "n/a" if row["final_error_m"] is None else f"{row['final_error_m']:.3f} m"
+                typer.echo(
+                    f"{row['object']:<12} {row['outcome']:<18} error {error}  "
+                    + " -> ".join(f"M{m}" for m in row["modules_visited"])
+                )
+            typer.echo(f"makespan {result.makespan} steps, {result.arbitrations} arbitrations")
+            typer.echo(f"run folder: {run_dir}")
+        if not result.success:
+            raise typer.Exit(1)

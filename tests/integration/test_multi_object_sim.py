@@ -1,0 +1,28 @@
+"""Several objects at once on the simulated fabric (the paper's §IV-D cases)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mantagrid.experiments.multi_object import case_tasks
+from mantagrid.layout import Layout
+from mantagrid.platform.sim import SimPlatform
+from mantagrid.runtime.parallel import run_parallel
+from mantagrid.runtime.reach import ReachConfig
+
+pytestmark = pytest.mark.sim
+
+
+def test_two_spheres_on_3x3_reach_their_targets_in_parallel() -> None:
+    grid, tasks = case_tasks("3x3-two-spheres")
+    with SimPlatform(Layout.from_grid(grid)) as platform:
+        result = run_parallel(platform, tasks, ReachConfig())
+        truth = platform.true_positions()
+    assert result.success, result.to_list()
+    for task in tasks:
+        x, y, _ = truth[task.name]
+        assert math.hypot(x - task.target[0], y - task.target[1]) < 0.03
+    # both moved in the same plan steps: the run took about as long as one of them
+    assert result.makespan == 2

@@ -1,0 +1,115 @@
+"""The multi-object executor's logic on the mock backend, task files, pass locks."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mantagrid.errors import ConfigError
+from mantagrid.layout import Layout
+from mantagrid.objects import get_object, with_name
+from mantagrid.platform.mock import MockConfig, MockPlatform
+from mantagrid.runtime.parallel import ObjectTask, StepClock, run_parallel
+from mantagrid.runtime.reach import ReachConfig
+from mantagrid.runtime.task_file import load_tasks, parse_tasks
+
+LAYOUT = Layout(3, 3)
+# a rigid surface with enough drag that passes stop in the next module
+DRAGGY = MockConfig(drag_per_s=4.0, static_slope=0.02)
+
+
+def _two_spheres() -> list[ObjectTask]:
+    sphere = get_object("sphere")
+    return [
+        ObjectTask(with_name(sphere, "a"), LAYOUT.module_center(0), (0.55, 0.45)),
+        ObjectTask(with_name(sphere, "b"), LAYOUT.module_center(8), (-0.45, -0.55)),
+    ]
+
+
+def test_two_objects_on_separate_rows_reach_their_targets() -> None:
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        result = run_parallel(platform, _two_spheres(), ReachConfig(timeout_s=30))
+    assert result.success
+    assert result.plans[0].paths == {"a": [0, 1, 2], "b": [8, 7, 6]}
+    assert result.makespan == 2
+    assert [result.results[n].modules_visited for n in ("a", "b")] == [[0, 1, 2], [8, 7, 6]]
+    # rows 0 and 2 share no actuator: nothing to arbitrate
+    assert result.arbitrations == 0
+
+
+def test_every_step_has_one_writer_per_actuator() -> None:
+    """Both objects pass through modules that share actuators; the executor's merged
+    commands come from the arbiter, which the hook sees as records of contested actuators."""
+    sphere = get_object("sphere")
+    tasks = [
+        ObjectTask(with_name(sphere, "a"), LAYOUT.module_center(0), LAYOUT.module_center(2)),
+        ObjectTask(with_name(sphere, "b"), LAYOUT.module_center(3), LAYOUT.module_center(5)),
+    ]
+    contested: list[int] = []
+
+    def on_step(obs, requests, records):  # type: ignore[no-untyped-def]
+        assert len({r.actuator for r in records}) == len(records)  # one record per actuator
+        contested.extend(r.actuator for r in records)
+        for record in records:
+            assert record.winner not in record.losers
+
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        run_parallel(platform, tasks, ReachConfig(timeout_s=20), on_step=on_step)
+    assert contested  # rows 0 and 1 share actuators A4..A7: there were contests
+
+
+def test_pass_locks_are_all_or_nothing() -> None:
+    clock = StepClock()
+    assert clock.acquire("a", [0, 1, 4])
+    assert not clock.acquire("b", [4, 5])
+    assert clock.locks == {0: "a", 1: "a", 4: "a"}  # b took nothing
+    assert clock.acquire("a", [4])  # re-entrant for the owner
+    clock.release("a")
+    assert clock.acquire("b", [4, 5])
+
+
+def test_duplicate_names_are_refused() -> None:
+    sphere = get_object("sphere")
+    tasks = [ObjectTask(sphere, (0.0, 0.0), (0.1, 0.1)), ObjectTask(sphere, (0.5, 0.5), (0, 0))]
+    with MockPlatform(LAYOUT) as platform, pytest.raises(ConfigError, match="unique"):
+        run_parallel(platform, tasks)
+
+
+def test_task_file_names_repeated_objects(tmp_path: Path) -> None:
+    path = tmp_path / "tasks.json"
+    path.write_text(
+        json.dumps(
+            [
+                {"object": "sphere", "start": [-0.5, 0.5], "target": [0.5, 0.5]},
+                {"object": "sphere", "start": [0.5, -0.5], "target": [-0.5, -0.5]},
+                {"object": "cube", "start": [0.0, 0.0], "parked": True},
+            ]
+        )
+    )
+    tasks = load_tasks(path, LAYOUT)
+    assert [t.name for t in tasks] == ["sphere", "sphere-2", "cube"]
+    assert tasks[2].parked and tasks[2].target == tasks[2].start
+
+
+@pytest.mark.parametrize(
+    ("data", "needle"),
+    [
+        ([], "non-empty"),
+        ([{"object": "sphere", "start": [0, 0]}], "task 0: 'target'"),
+        ([{"object": "banana", "start": [0, 0], "target": [0, 0]}], "task 0: unknown object"),
+        ([{"object": "sphere", "start": [5, 0], "target": [0, 0]}], "outside the 3x3"),
+        ([{"object": "sphere", "start": [0, 0], "target": [0, 0], "colour": 1}], "unknown key"),
+        (
+            [
+                {"object": "sphere", "name": "x", "start": [0, 0], "target": [0, 0]},
+                {"object": "cube", "name": "x", "start": [0.5, 0], "target": [0.5, 0]},
+            ],
+            "repeat",
+        ),
+    ],
+)
+def test_bad_task_files(data: object, needle: str) -> None:
+    with pytest.raises(ConfigError, match=needle):
+        parse_tasks(data, LAYOUT)
