@@ -23,6 +23,7 @@ from typing import Any
 import yaml
 
 from mantagrid.errors import ExperimentError
+from mantagrid.progress import NullProgress
 
 
 @dataclass(frozen=True)
@@ -124,19 +125,11 @@ def run_trials(
     return [rows[k] for k in keys]
 
 
-class _NullProgress:
-    def __enter__(self) -> _NullProgress:
-        return self
-
-    def __exit__(self, *args: object) -> None:
-        return None
-
-
 def _progress(
     show: bool, total: int, done: int, description: str
 ) -> tuple[Any, Callable[[str], None]]:
     if not show:
-        return _NullProgress(), lambda key: None
+        return NullProgress(), lambda key: None
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,

@@ -11,6 +11,7 @@ from mantagrid.control.arbiter import ArbitrationRecord
 from mantagrid.logs import RunWriter, object_track, read_trajectory
 from mantagrid.platform.base import Observation, Platform
 from mantagrid.plotting import plot_top_view
+from mantagrid.progress import NullProgress
 from mantagrid.runtime.parallel import MultiResult, ObjectTask, run_parallel
 from mantagrid.runtime.reach import ActuatorRequest, ReachConfig, TaskEvent
 
@@ -109,17 +110,9 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
     return result, w.path
 
 
-class _NullProgress:
-    def __enter__(self) -> _NullProgress:
-        return self
-
-    def __exit__(self, *args: object) -> None:
-        return None
-
-
 def _progress(show: bool) -> tuple[Any, Any]:
     if not show:
-        return _NullProgress(), lambda t, roles: None
+        return NullProgress(), lambda t, roles: None
     from rich.progress import Progress, TextColumn, TimeElapsedColumn
 
     progress = Progress(

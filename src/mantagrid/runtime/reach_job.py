@@ -13,6 +13,7 @@ from typing import Any
 from mantagrid.logs import RunWriter, actuator_array, object_track, read_trajectory
 from mantagrid.platform.base import Observation, Platform
 from mantagrid.plotting import plot_actuators, plot_top_view
+from mantagrid.progress import NullProgress
 from mantagrid.runtime.reach import (
     ActuatorRequest,
     ReachConfig,
@@ -126,17 +127,9 @@ def reach_figures(
     )
 
 
-class _NullProgress:
-    def __enter__(self) -> _NullProgress:
-        return self
-
-    def __exit__(self, *args: object) -> None:
-        return None
-
-
 def _progress(show: bool, timeout_s: float) -> tuple[Any, Callable[[str, float], None]]:
     if not show:
-        return _NullProgress(), lambda phase, time_s: None
+        return NullProgress(), lambda phase, time_s: None
     from rich.progress import Progress, TextColumn, TimeElapsedColumn
 
     progress = Progress(
