@@ -553,7 +553,6 @@ def test_mocap_stopping_mid_run_ends_the_reach_as_stale_tracking(rig: Rig) -> No
 
     with closing(rig.platform()) as platform:
         rig.place()
-        started = time.monotonic()
         result = run_reach(
             platform,
             ReachTask(SPHERE, M0, TARGET_IN_M1),
@@ -562,7 +561,8 @@ def test_mocap_stopping_mid_run_ends_the_reach_as_stale_tracking(rig: Rig) -> No
         )
     assert result.outcome == "stale_tracking" and not result.success
     assert "mocap_stale" in seen
-    assert time.monotonic() - started < 5.0
+    # bounded: the executor waited its stale_wait_s of platform time, not forever
+    assert result.time_s < 10.0
 
 
 def test_an_occluded_rigid_body_is_invalid_then_found(rig: Rig) -> None:

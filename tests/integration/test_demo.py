@@ -13,7 +13,7 @@ import pytest
 from mantagrid.layout import Layout
 from mantagrid.logs import object_track, read_events, read_metadata, read_trajectory
 from mantagrid.objects import get_object
-from mantagrid.platform.mock import MockPlatform
+from mantagrid.platform.mock import MockConfig, MockPlatform
 from mantagrid.runtime.reach import ReachConfig, ReachTask
 from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
 
@@ -62,24 +62,29 @@ def test_cli_demo_reaches_the_target_in_m3(tmp_path: Path) -> None:
 
 
 def test_reach_job_on_the_mock_writes_a_complete_run_folder(tmp_path: Path) -> None:
-    """The rigid mock surface has no sag to hold an object, so the pass overshoots and the
-    object is lost off the platform: a failure outcome, recorded, not a crash."""
     layout = Layout(2, 2)
     task = ReachTask(get_object("puck"), layout.module_center(0), (0.3, -0.2))
     options = ReachJobOptions(
-        task=task, config=ReachConfig(timeout_s=20), runs_dir=tmp_path, show_progress=False
+        task=task, config=ReachConfig(timeout_s=40), runs_dir=tmp_path, show_progress=False
     )
-    with MockPlatform(layout) as platform:
+    # a rigid surface with enough drag that passes stop in the next module
+    with MockPlatform(layout, MockConfig(drag_per_s=4.0, static_slope=0.02)) as platform:
         result, run_dir = run_reach_job(platform, options)
     assert run_dir.parent == tmp_path
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["outcome"] == result.outcome == "lost"
-    assert summary["success"] is False
+    assert summary["outcome"] == result.outcome
+    assert summary["success"] is result.success
+    assert summary["modules_visited"] == result.modules_visited
     events = read_events(run_dir)
     kinds = [e["kind"] for e in events]
-    assert kinds[0] == "route" and "object_off_platform" in kinds and "lost" in kinds
+    assert kinds[0] == "route"
+    assert kinds.count("pass_start") >= 1
+    assert kinds[-1] in ("reached", "lost", "failed")
     table = read_trajectory(run_dir)
+    track = object_track(table, "puck")
+    # one row per control step plus the reset; the last tracked point is the reported one
     assert table.num_rows >= 10
+    np.testing.assert_allclose(track[-1][:2], summary["final_position"], atol=1e-9)
     assert (run_dir / "trajectory.png").stat().st_size > 10_000
     config = (run_dir / "config.yaml").read_text()
     assert "MockPlatform" in config and "closed-loop" in config

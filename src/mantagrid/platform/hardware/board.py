@@ -210,10 +210,15 @@ class _LineReader:
                 line = bytes(self.buffer)
                 self.buffer.clear()
                 return line  # noise: parsing it fails and counts it
+            # bytes that have already arrived are taken before the deadline is checked, so
+            # one slow board does not make the boards read after it time out too
+            waiting = transport.in_waiting
+            if waiting > 0:
+                self.buffer.extend(transport.read(waiting))
+                continue
             if clock() >= deadline:
                 return None
-            waiting = transport.in_waiting
-            chunk = transport.read(waiting if waiting > 0 else 1)
+            chunk = transport.read(1)
             if chunk:
                 self.buffer.extend(chunk)
 
