@@ -3,8 +3,8 @@
 Runs the default reach tasks of the target-reaching experiment (sphere and puck; 2x2 from
 M0 to M3, 3x3 from M0 to the centre module M4) in both passing modes, and prints for each:
 the outcome, simulated task time, wall time, and the ratio simulated / wall (the real-time
-factor of the whole executor: physics, tracker, controllers). Building the model is timed
-separately. Usage::
+factor of the whole executor: physics, tracker, controllers; the wall time includes building
+the model at the reset). Usage::
 
     python benchmarks/reach_speed.py [--grids 2x2,3x3] [--objects sphere,puck]
 """
@@ -39,10 +39,7 @@ def main() -> None:
         start, target = task_for(grid)
         for name in args.objects.split(","):
             for mode in args.modes.split(","):
-                t0 = time.perf_counter()
-                platform = SimPlatform(layout)
-                build = time.perf_counter() - t0
-                with platform:
+                with SimPlatform(layout) as platform:
                     t1 = time.perf_counter()
                     result = run_reach(
                         platform,
@@ -51,8 +48,8 @@ def main() -> None:
                     )
                     wall = time.perf_counter() - t1
                 print(
-                    f"{grid:5} {name:8} {mode:12} {result.outcome:10} {result.time_s:7.1f} "
-                    f"{wall:7.1f} {result.time_s / wall:8.2f} {build:7.2f}"
+                    f"{grid:5} {name:8} {mode:12} {result.outcome:18} {result.time_s:7.1f} "
+                    f"{wall:7.1f} {result.time_s / wall:8.2f}"
                 )
 
 
