@@ -31,8 +31,8 @@ def main() -> None:
     parser.add_argument("--modes", default="timed,closed-loop")
     args = parser.parse_args()
     print(
-        f"{'grid':5} {'object':8} {'mode':12} {'outcome':10} {'sim s':>7} {'wall s':>7} "
-        f"{'sim/wall':>8} {'build s':>7}"
+        f"{'grid':5} {'object':8} {'mode':12} {'outcome':18} {'sim s':>7} {'wall s':>7} "
+        f"{'sim/wall':>8}"
     )
     for grid in args.grids.split(","):
         layout = Layout.from_grid(grid)
