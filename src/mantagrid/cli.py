@@ -24,7 +24,7 @@ from mantagrid.errors import MantagridError
 
 app = typer.Typer(
     name="mantagrid",
-    help="Modular soft manipulation surfaces: layout, MuJoCo fabric simulation, demo.",
+    help="Modular soft manipulation surfaces: simulation, control, planning, hardware.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,

@@ -178,8 +178,11 @@ def register(app: typer.Typer) -> None:
         video: VideoOption = False,
         as_json: JsonOption = False,
     ) -> None:
-        """The main job: a reach task on the simulated platform, from M0's centre across two
-        boundaries to a target in the diagonal module (M3 on 2x2), written to a run folder."""
+        """The main job: a simulated reach task from M0's centre to a point in M3 (2x2).
+
+        The object crosses two module boundaries and is positioned within 3 cm; everything
+        is written to a run folder.
+        """
         _run(
             grid=grid,
             obj=obj,
