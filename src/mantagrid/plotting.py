@@ -70,6 +70,27 @@ def _save(fig: Any, path: str | os.PathLike[str]) -> Path:
     return target
 
 
+def figure_grid(nrows: int, ncols: int, figsize: tuple[float, float]) -> tuple[Any, Any]:
+    """A figure of ``nrows x ncols`` axes (always a 2-D array) on an Agg canvas, no pyplot."""
+    fig = _new_figure(figsize)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
+    return fig, axes
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str], dpi: int = DPI) -> Path:
+    """Lay out and write ``fig`` as a PNG; :class:`RunFolderError` if it cannot be written."""
+    target = Path(path)
+    try:
+        fig.tight_layout()
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(target, dpi=dpi, format="png")
+    except OSError as err:
+        raise RunFolderError(f"cannot write figure {target}: {err.strerror or err}") from None
+    finally:
+        fig.clear()
+    return target
+
+
 def _colours(names: Sequence[str]) -> dict[str, Any]:
     from matplotlib import colormaps
 

@@ -116,17 +116,13 @@ def run(options: ExperimentOptions) -> ExperimentReport:
 
 
 def _figure(rows: list[dict[str, Any]], path: Path) -> Path:
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from mantagrid.plotting import draw_layout
+    from mantagrid.plotting import draw_layout, figure_grid, save_figure
 
     layout = Layout.from_grid("2x2")
     objects = [o for o in OBJECTS if any(r["object"] == o for r in rows)]
     colour = {"center": "tab:blue", "left": "tab:purple", "right": "tab:orange"}
-    fig, axes = plt.subplots(1, len(objects), figsize=(3.8 * len(objects), 3.9), squeeze=False)
+    fig, axes = figure_grid(1, len(objects), (3.8 * len(objects), 3.9))
     for ax, obj in zip(axes[0], objects, strict=True):
         draw_layout(ax, layout)
         for row in (r for r in rows if r["object"] == obj):
@@ -144,7 +140,4 @@ def _figure(rows: list[dict[str, Any]], path: Path) -> Path:
         ax.set_aspect("equal")
         ax.set_title(f"{obj}: center / left (small) / right (large)", fontsize=8)
         ax.legend(fontsize=6, loc="lower left", frameon=False)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)

@@ -844,14 +844,10 @@ def _bars(
     objects = [o for o in PASSIVE_OBJECTS if any(r["object"] == o for r in summary)]
     if not present or not objects:
         return None
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from mantagrid.plotting import figure_grid, save_figure
 
-    fig, axes = plt.subplots(
-        len(present), len(objects), figsize=(4.6 * len(objects), 3.0 * len(present)), squeeze=False
-    )
+    fig, axes = figure_grid(len(present), len(objects), (4.6 * len(objects), 3.0 * len(present)))
     for i, key in enumerate(present):
         for j, obj in enumerate(objects):
             ax = axes[i][j]
@@ -887,10 +883,7 @@ def _bars(
         title + "\n(x: the object left its module in a repeat; X: off the platform in all)",
         fontsize=9,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 def _attenuation_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
@@ -900,12 +893,10 @@ def _attenuation_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path
     keys = [k for k in SCENARIOS if any(r["scenario"] == k for r in rows)]
     if not keys:
         return None
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from mantagrid.plotting import figure_grid, save_figure
 
-    fig, axes = plt.subplots(len(keys), 2, figsize=(9.0, 3.2 * len(keys)), squeeze=False)
+    fig, axes = figure_grid(len(keys), 2, (9.0, 3.2 * len(keys)))
     for i, key in enumerate(keys):
         scoped = [r for r in rows if r["scenario"] == key]
         for label in sorted({r["strategy"] for r in scoped}, key=_strategy_order):
@@ -929,24 +920,20 @@ def _attenuation_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path
             ax.set_title(key.replace("_", " "), fontsize=9)
             ax.legend(fontsize=7, frameon=False)
     fig.suptitle("Interference against distance on 1x4 (X: off the platform)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 def _grid3_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
     rows = [b for b in beyond if b["scenario"].startswith("3x3")]
     if not rows:
         return None
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from mantagrid.plotting import figure_grid, save_figure
 
     keys = [k for k in SCENARIOS if any(r["scenario"] == k for r in rows)]
     labels = sorted({r["strategy"] for r in rows}, key=_strategy_order)
-    fig, ax = plt.subplots(figsize=(7.0, 3.2))
+    fig, axes = figure_grid(1, 1, (7.0, 3.2))
+    ax = axes[0][0]
     width = 0.8 / len(labels)
     for k, label in enumerate(labels):
         for i, key in enumerate(keys):
@@ -964,10 +951,7 @@ def _grid3_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path | Non
     ax.set_ylabel("RMSE$_{xy}$ of the sphere on M4 (m)")
     ax.set_title("3x3: passive sphere on the centre module", fontsize=10)
     ax.legend(fontsize=7, frameon=False)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
 
 
 # ------------------------------------------------------------------------------ run

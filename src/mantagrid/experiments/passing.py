@@ -147,19 +147,16 @@ def run(options: ExperimentOptions) -> ExperimentReport:
 
 
 def _figure(rows: list[dict[str, Any]], path: Path) -> Path:
-    import matplotlib
+    from matplotlib import colormaps
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from mantagrid.plotting import draw_layout
+    from mantagrid.plotting import draw_layout, figure_grid, save_figure
 
     objects = [o for o in OBJECTS if any(r["object"] == o for r in rows)]
     cols = min(3, len(objects))
     nrows = (len(objects) + cols - 1) // cols
-    fig, axes = plt.subplots(nrows, cols, figsize=(3.4 * cols, 3.4 * nrows), squeeze=False)
+    fig, axes = figure_grid(nrows, cols, (3.4 * cols, 3.4 * nrows))
     layout = Layout.from_grid(rows[0]["grid"])
-    colours = plt.get_cmap("tab10")
+    colours = colormaps["tab10"]
     for ax in axes.flat[len(objects) :]:
         ax.axis("off")
     for ax, obj in zip(axes.flat, objects, strict=False):
@@ -175,7 +172,4 @@ def _figure(rows: list[dict[str, Any]], path: Path) -> Path:
         ax.set_ylim(-layout.height_m / 2 - 0.12, layout.height_m / 2 + 0.12)
         ax.set_aspect("equal")
         ax.set_title(f"{obj} (solid M0→M2, dashed back)", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)

@@ -156,18 +156,15 @@ def run(options: ExperimentOptions) -> ExperimentReport:
 
 def _figure(rows: list[dict[str, Any]], path: Path) -> Path:
     """One panel per (grid, mode): every object's track, start, target and threshold."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib import colormaps
     from matplotlib.patches import Circle
 
     from mantagrid.layout import Layout
-    from mantagrid.plotting import draw_layout
+    from mantagrid.plotting import draw_layout, figure_grid, save_figure
 
     groups = sorted({(r["grid"], r["mode"]) for r in rows})
-    fig, axes = plt.subplots(1, len(groups), figsize=(4.2 * len(groups), 4.4), squeeze=False)
-    colours = plt.get_cmap("tab10")
+    fig, axes = figure_grid(1, len(groups), (4.2 * len(groups), 4.4))
+    colours = colormaps["tab10"]
     for ax, (grid, mode) in zip(axes[0], groups, strict=True):
         layout = Layout.from_grid(grid)
         draw_layout(ax, layout)
@@ -188,7 +185,4 @@ def _figure(rows: list[dict[str, Any]], path: Path) -> Path:
         ax.set_aspect("equal")
         ax.set_title(f"{grid}, {mode} (dotted: not reached)", fontsize=9)
         ax.legend(fontsize=6, loc="lower left", frameon=False)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)
