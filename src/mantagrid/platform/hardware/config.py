@@ -243,17 +243,22 @@ def parse_hardware_config(data: Any, source: str = "hardware config") -> Hardwar
         raise HardwareConfigError(_describe(exc, source)) from None
 
 
-def load_hardware_config(path: str | Path) -> HardwareConfig:
-    """Read and validate a hardware YAML; :class:`HardwareConfigError` names the bad key."""
+def read_config_yaml(path: str | Path, what: str) -> Any:
+    """The decoded YAML of a config file; :class:`HardwareConfigError` if unreadable."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise HardwareConfigError(f"cannot read hardware config {path}: {exc.strerror}") from None
+        raise HardwareConfigError(f"cannot read {what} {path}: {exc.strerror}") from None
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
         raise HardwareConfigError(f"{path}: not valid YAML{where}: {exc}") from None
+
+
+def load_hardware_config(path: str | Path) -> HardwareConfig:
+    """Read and validate a hardware YAML; :class:`HardwareConfigError` names the bad key."""
+    data = read_config_yaml(path, "hardware config")
     return parse_hardware_config(data, source=str(path))

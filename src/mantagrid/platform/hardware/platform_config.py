@@ -25,13 +25,16 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from mantagrid.errors import ConfigError, HardwareConfigError
 from mantagrid.layout import DEFAULT_PITCH_M, Layout
 from mantagrid.platform.base import DEFAULT_CONTROL_PERIOD_S, DEFAULT_REST_HEIGHT_M, ActuatorLimits
-from mantagrid.platform.hardware.config import HardwareConfig, parse_hardware_config
+from mantagrid.platform.hardware.config import (
+    HardwareConfig,
+    parse_hardware_config,
+    read_config_yaml,
+)
 from mantagrid.platform.hardware.mocap_tracker import MocapConfig
 
 HomingMethod = Literal["stall", "zero", "none"]
@@ -188,15 +191,5 @@ def parse_platform_config(data: Any, source: str = "platform config") -> Hardwar
 
 def load_platform_config(path: str | Path) -> HardwarePlatformConfig:
     """Read and validate a platform YAML; :class:`HardwareConfigError` names the bad key."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise HardwareConfigError(f"cannot read platform config {path}: {exc.strerror}") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        raise HardwareConfigError(f"{path}: not valid YAML{where}") from None
+    data = read_config_yaml(path, "platform config")
     return parse_platform_config(data, source=str(path))
