@@ -234,6 +234,10 @@ class Platform(ABC):
             )
         return observation
 
+    def true_positions(self) -> dict[str, FloatArray]:
+        """Ground-truth object positions (simulated backends); the rest raise."""
+        raise PlatformError(f"{type(self).__name__} has no ground truth: use the observations")
+
     def level(self) -> FloatArray:
         """The all-zero command: every actuator at its rest height."""
         return np.zeros(self.n_actuators)

@@ -9,7 +9,6 @@ taken and :meth:`SimulatedTracker.capture` to take it.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -39,7 +38,12 @@ class SimulatedTracker:
         self.period_s = 1.0 / config.rate_hz
         self._rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7AC4]))
         self._next_frame = 0
-        self._latest: dict[str, TrackedPose] = {}
+        n = len(self.names)
+        self._position = np.zeros((n, 3))
+        self._quaternion = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
+        self._stamp = np.zeros(n)
+        self._valid = np.zeros(n, dtype=bool)
+        self._seen = np.zeros(n, dtype=bool)
         self.frames_taken = 0
         self.dropouts = 0
 
@@ -54,30 +58,61 @@ class SimulatedTracker:
         self, time_s: float, positions: Mapping[str, FloatArray], quats: Mapping[str, FloatArray]
     ) -> dict[str, TrackedPose]:
         """Take one frame of the given true poses (platform frame) at ``time_s``."""
-        noise = self.config.noise_std_m
+        self.capture_arrays(
+            time_s,
+            np.array([positions[name] for name in self.names], dtype=float).reshape(-1, 3),
+            np.array([quats[name] for name in self.names], dtype=float).reshape(-1, 4),
+        )
+        return self.latest()
+
+    def capture_arrays(self, time_s: float, positions: FloatArray, quats: FloatArray) -> None:
+        """Take one frame from (n, 3) positions and (n, 4) quaternions in ``names`` order.
+
+        An object missing from the frame keeps its last good pose, marked invalid, with
+        that pose's timestamp (in the very first frame it gets the true pose, invalid).
+        """
+        n = len(self.names)
         drop = self.config.dropout_probability
-        for name in self.names:
-            lost = drop > 0.0 and bool(self._rng.random() < drop)
-            if lost and name in self._latest:
-                previous = self._latest[name]
-                self._latest[name] = TrackedPose(
-                    name, previous.position, previous.quaternion, False, previous.timestamp_s
-                )
-                self.dropouts += 1
-                continue
-            position = np.array(positions[name], dtype=float)
-            if noise > 0.0:
-                position = position + self._rng.normal(0.0, noise, size=3)
-            quat = np.array(quats[name], dtype=float)
-            norm = float(np.linalg.norm(quat))
-            quat = quat / norm if norm > 0 and math.isfinite(norm) else np.array([1.0, 0, 0, 0])
-            self._latest[name] = TrackedPose(name, position, quat, not lost, time_s)
-            if lost:
-                self.dropouts += 1
+        if drop == 0.0 and self.config.noise_std_m == 0.0:  # the common case, kept cheap
+            self._position[:] = positions
+            norm = np.sqrt(np.einsum("ij,ij->i", quats, quats))[:, None]
+            self._quaternion[:] = quats / np.where(norm > 0.0, norm, 1.0)
+            self._stamp[:] = time_s
+            self._valid[:] = True
+            self._seen[:] = True
+            self._next_frame += 1
+            self.frames_taken += 1
+            return
+        lost = self._rng.random(n) < drop if drop > 0.0 else np.zeros(n, dtype=bool)
+        update = ~lost | ~self._seen
+        position = positions[update]
+        noise = self.config.noise_std_m
+        if noise > 0.0:
+            position = position + self._rng.normal(0.0, noise, size=position.shape)
+        quat = quats[update]
+        norm = np.linalg.norm(quat, axis=1, keepdims=True)
+        good = (norm > 0.0) & np.isfinite(norm)
+        quat = np.where(good, quat / np.where(good, norm, 1.0), np.array([1.0, 0.0, 0.0, 0.0]))
+        self._position[update] = position
+        self._quaternion[update] = quat
+        self._stamp[update] = time_s
+        self._valid = ~lost
+        self._seen[:] = True
+        self.dropouts += int(np.count_nonzero(lost))
         self._next_frame += 1
         self.frames_taken += 1
-        return dict(self._latest)
 
     def latest(self) -> dict[str, TrackedPose]:
         """The most recent frame (empty before the first capture)."""
-        return dict(self._latest)
+        if not self.frames_taken:
+            return {}
+        return {
+            name: TrackedPose(
+                name,
+                self._position[i].copy(),
+                self._quaternion[i].copy(),
+                bool(self._valid[i]),
+                float(self._stamp[i]),
+            )
+            for i, name in enumerate(self.names)
+        }
