@@ -1,4 +1,5 @@
-"""Backends by name: ``sim`` (MuJoCo fabric), ``mock`` (rigid surface, no MuJoCo),
+"""Backends by name: ``fabric`` (MuJoCo fabric; ``sim`` is the same), ``surface`` (the
+reduced-order surface with MuJoCo objects), ``mock`` (rigid surface, no MuJoCo),
 ``hardware`` (actuator boards and motion capture, configured by a platform YAML), and any
 backend a package registers. The CLI's ``--backend`` option looks names up here.
 
@@ -56,6 +57,16 @@ def _sim(layout: Layout, options: Mapping[str, Any]) -> Platform:
     return SimPlatform(layout)
 
 
+def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
+    unknown = sorted(k for k, v in options.items() if k != "config" and v is not None)
+    if unknown:
+        raise ConfigError(f"the surface backend takes no option {', '.join(unknown)}")
+    from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+
+    path = options.get("config")
+    return SurfacePlatform(layout, SurfaceConfig(params_file=path) if path else None)
+
+
 def _mock(layout: Layout, options: Mapping[str, Any]) -> Platform:
     _no_options("mock", options)
     from mantagrid.platform.mock import MockPlatform
@@ -80,5 +91,7 @@ def _hardware(layout: Layout, options: Mapping[str, Any]) -> Platform:
 
 
 register_backend("sim", _sim)
+register_backend("fabric", _sim)
+register_backend("surface", _surface)
 register_backend("mock", _mock)
 register_backend("hardware", _hardware)

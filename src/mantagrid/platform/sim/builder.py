@@ -209,7 +209,9 @@ def _add_actuators(spec: mujoco.MjSpec, layout: Layout, config: SimConfig) -> No
         motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
 
 
-def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, index: int) -> None:
+def add_object(spec: mujoco.MjSpec, obj: ObjectSpec, index: int) -> mujoco.MjsGeom:
+    """Add ``obj`` as a free body with the catalogue's shape, mass and friction; the
+    body is parked far from the platform until a reset puts it in place."""
     # parked far from the platform until reset() puts it in place
     body = spec.worldbody.add_body(name=object_body_name(obj.name), pos=[100.0 + 5 * index, 0, 1])
     body.add_freejoint(name=f"{object_body_name(obj.name)}_free")
@@ -229,7 +231,7 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, index: int) -> None:
         "cylinder": [0.3, 0.7, 0.3, 1],
         "ellipsoid": [0.95, 0.9, 0.8, 1],
     }[obj.shape]
-    body.add_geom(
+    return body.add_geom(
         name=f"{object_body_name(obj.name)}_geom",
         type=geom_type,
         size=size,
@@ -264,7 +266,7 @@ def build_spec(
     for name in replaced:
         spec.delete(spec.body(name))
     for index, obj in enumerate(objects):
-        _add_object(spec, obj, index)
+        add_object(spec, obj, index)
     return spec, grid
 
 

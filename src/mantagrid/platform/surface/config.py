@@ -1,0 +1,57 @@
+"""Settings of the surface backend (pure data, no MuJoCo import)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from mantagrid.platform.tracking import TrackerConfig
+
+
+class SurfaceConfig(BaseModel):
+    """Everything the surface backend needs besides the layout, the scene and the surface
+    parameters (those come from a calibration file, ``params_file``)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    params_file: Path | None = Field(
+        None,
+        description="surface parameters (YAML from `mantagrid surface calibrate`); "
+        "None loads the calibrated 2x2 defaults shipped with the package",
+    )
+    timestep_s: float = Field(0.01, gt=0.0, le=0.01, description="physics step")
+    control_period_s: float = Field(0.1, gt=0.0, le=10.0, description="one apply() (10 Hz)")
+    rest_height_m: float = Field(0.7, gt=0.2, le=3.0)
+    stroke_m: float = Field(0.2, gt=0.0, le=1.0, description="actuators move ±stroke")
+    actuator_timeconst_s: float = Field(
+        0.05, ge=0.0, le=2.0, description="first-order lag of the actuators (as the fabric's)"
+    )
+    sag_refresh_m: float = Field(
+        0.002,
+        ge=0.0,
+        le=0.01,
+        description="the sags (a slow function of the stretch: at most 0.15 mm of sag per mm "
+        "of actuator travel with the shipped parameters) are recomputed when an actuator "
+        "moved this far since the last time; the corner heights are always exact",
+    )
+    carry_on_rising_surface: bool = Field(
+        True,
+        description="give an object touching a rising surface at least the surface's normal "
+        "velocity (the contact tiles are mocap bodies, whose velocity MuJoCo does not see)",
+    )
+    tracker: TrackerConfig = TrackerConfig()
+    solver_iterations: int = Field(30, ge=1, le=1000)
+    noslip_iterations: int = Field(
+        2,
+        ge=0,
+        le=100,
+        description="MuJoCo's no-slip solver passes: without them the soft friction lets a "
+        "resting sphere creep (3.6 cm in 20 s on a level module)",
+    )
+    object_settle_s: float = Field(0.5, ge=0.0, le=20.0)
+    drop_height_m: float = Field(0.003, ge=0.0, le=0.2)
+    lost_below_rest_m: float = Field(0.45, gt=0.0)
+    tile_margin_m: float = Field(
+        0.05, gt=0.0, le=0.5, description="contact tile reaches this far beyond the footprint"
+    )

@@ -1,0 +1,119 @@
+"""Parameters of the reduced-order surface model, and their YAML file.
+
+The file is what ``mantagrid surface calibrate`` writes and the surface backend loads. The
+package ships one fitted to the fabric simulation of the paper's 2x2 geometry
+(``mantagrid/data/surface-2x2.yaml``); its ``provenance`` block says how it was made.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from mantagrid.errors import ConfigError
+
+DEFAULT_PARAMS_PATH = "data/surface-2x2.yaml"
+
+
+class SurfaceParams(BaseModel):
+    """The sag of the draped sheet and the corrections that make objects move like on it.
+
+    Sag is measured downwards from the plane through a module's corners (metres). Each
+    boundary between two actuators hangs as a parabola of depth ``inner_edge_sag_m`` (a
+    boundary shared by two modules) or ``outer_edge_sag_m`` (the platform's outer boundary,
+    pulled taut by the hanging margin); the module's interior adds a bump of depth
+    ``interior_sag_m`` at its centre. Stretching the sheet (tilting) tightens it: every sag
+    is multiplied by ``exp(-stretch_gain * strain)`` where strain is the relative length
+    increase of the chord it hangs from.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    inner_edge_sag_m: float = Field(0.022, ge=0.0, le=0.2)
+    outer_edge_sag_m: float = Field(0.002, ge=0.0, le=0.2)
+    interior_sag_m: float = Field(0.005, ge=0.0, le=0.2)
+    edge_profile_exponent: float = Field(
+        1.0, gt=0.0, le=4.0, description="edge sag shape (4t(1-t))^p; 1 is a parabola"
+    )
+    interior_profile_exponent: float = Field(
+        1.0, gt=0.0, le=4.0, description="interior bump shape; below 1 is flatter at the top"
+    )
+    stretch_gain: float = Field(30.0, ge=0.0, le=1000.0)
+    cross_stretch: float = Field(
+        0.5, ge=0.0, le=1.0, description="share of the neighbouring modules' strain in a boundary's"
+    )
+    margin_m: float = Field(
+        0.05, ge=0.0, le=0.5, description="skirt beyond the outer actuators, then no sheet"
+    )
+    margin_droop: float = Field(
+        2.0,
+        ge=0.0,
+        le=10.0,
+        description="drop of the skirt per metre outwards (the fabric's margin hangs as a "
+        "curtain: an object that crosses the outer boundary falls)",
+    )
+    contact_offset_m: float = Field(
+        0.01, ge=0.0, le=0.05, description="objects rest this far above the mid-surface"
+    )
+    linear_damping_per_s: dict[str, float] = Field(
+        default_factory=dict,
+        description="per object name: translational damping / mass (1/s), fitted to the fabric",
+    )
+    default_linear_damping_per_s: float = Field(0.0, ge=0.0, le=100.0)
+    object_friction: dict[str, tuple[float, float, float]] = Field(
+        default_factory=dict,
+        description="per object name: (sliding, torsional, rolling) friction against the "
+        "surface, fitted to the fabric; objects not listed use the catalogue's",
+    )
+    provenance: dict[str, Any] = Field(default_factory=dict)
+
+    def damping_for(self, object_name: str) -> float:
+        return float(self.linear_damping_per_s.get(object_name, self.default_linear_damping_per_s))
+
+    def friction_for(
+        self, object_name: str, catalogue: tuple[float, float, float]
+    ) -> tuple[float, float, float]:
+        value = self.object_friction.get(object_name)
+        return catalogue if value is None else (float(value[0]), float(value[1]), float(value[2]))
+
+
+def load_params(path: str | Path) -> SurfaceParams:
+    """Read a parameter file; errors name the file and the key."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"surface parameter file {path} does not exist") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"surface parameter file {path} is not valid YAML: {exc}") from None
+    return _validate(raw, str(path))
+
+
+def _validate(raw: Any, where: str) -> SurfaceParams:
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{where}: expected a mapping of surface parameters")
+    try:
+        return SurfaceParams.model_validate(raw)
+    except ValidationError as exc:
+        problems = "; ".join(
+            f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
+        )
+        raise ConfigError(f"{where}: bad surface parameters ({problems})") from None
+
+
+def default_params() -> SurfaceParams:
+    """The calibrated parameters shipped with the package (2x2 paper geometry)."""
+    text = resources.files("mantagrid").joinpath(DEFAULT_PARAMS_PATH).read_text()
+    return _validate(yaml.safe_load(text), f"mantagrid/{DEFAULT_PARAMS_PATH}")
+
+
+def save_params(params: SurfaceParams, path: str | Path) -> Path:
+    """Write ``params`` as YAML (parent folders are created)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(params.model_dump(), sort_keys=False))
+    return path

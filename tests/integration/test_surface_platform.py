@@ -1,0 +1,175 @@
+"""The surface backend: the Platform contract, first-principles behaviour (a level surface
+keeps an object still, a tilt sends it downhill, it falls off past the edge), the shared
+actuator coupling, the registry and CLI options, a reach task, and a large scene."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mantagrid.layout import Layout
+from mantagrid.objects import get_object, with_name
+from mantagrid.platform.base import Observation, PlacedObject, Scene
+from mantagrid.platform.checks import check_platform, check_platform_factory
+from mantagrid.platform.registry import backend_names, create_platform
+from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+from mantagrid.platform.tracking import TrackerConfig
+from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+from mantagrid.surface import SurfaceParams, default_params, save_params
+
+pytestmark = pytest.mark.sim
+
+LAYOUT = Layout(2, 2)
+FLAT = default_params().model_copy(
+    update={"inner_edge_sag_m": 0.0, "outer_edge_sag_m": 0.0, "interior_sag_m": 0.0}
+)
+
+
+def _scene(*names: str, module: int = 0) -> Scene:
+    return Scene(tuple(PlacedObject(get_object(n), *LAYOUT.module_center(module)) for n in names))
+
+
+def _kinds(observations: list[Observation]) -> set[str]:
+    return {event.kind for obs in observations for event in obs.events}
+
+
+def test_the_surface_backend_satisfies_the_platform_contract() -> None:
+    scene = Scene(
+        (
+            PlacedObject(get_object("sphere"), -0.25, 0.25),
+            PlacedObject(get_object("egg"), 0.25, -0.25, yaw_rad=0.5),
+        ),
+        seed=4,
+    )
+    check_platform(SurfacePlatform(LAYOUT), scene)
+    check_platform_factory(lambda: SurfacePlatform(LAYOUT), scene)
+    noisy = SurfaceConfig(tracker=TrackerConfig(noise_std_m=0.002, dropout_probability=0.3))
+    check_platform_factory(lambda: SurfacePlatform(LAYOUT, noisy), scene)
+    check_platform_factory(lambda: SurfacePlatform(Layout(1, 3, pitch_m=0.3)), Scene())
+
+
+@pytest.mark.parametrize("name", ["sphere", "puck", "cube", "egg", "dice", "apple", "cylinder"])
+def test_a_level_flat_surface_keeps_an_object_still(name: str) -> None:
+    platform = SurfacePlatform(LAYOUT, params=FLAT)
+    platform.reset(_scene(name))
+    start = platform.true_positions()[name].copy()
+    observations = [platform.apply(platform.level()) for _ in range(30)]
+    end = platform.true_positions()[name]
+    assert np.linalg.norm(end[:2] - start[:2]) < 0.002
+    assert not _kinds(observations) & {"object_off_platform", "object_below_fabric"}
+
+
+@pytest.mark.parametrize("name", ["sphere", "puck"])
+def test_with_the_calibrated_sag_an_object_at_the_bottom_of_its_well_stays(name: str) -> None:
+    platform = SurfacePlatform(LAYOUT)
+    shape = platform.shape
+    cx, cy = LAYOUT.module_center(3)
+    xs = np.linspace(cx - 0.2, cx + 0.2, 81)
+    grid_x, grid_y = np.meshgrid(xs, xs - cx + cy)
+    z, _ = shape.height(grid_x, grid_y, np.zeros(9))
+    low = np.unravel_index(np.argmin(z), z.shape)
+    bottom = (float(grid_x[low]), float(grid_y[low]))
+    platform.reset(Scene((PlacedObject(get_object(name), *bottom),)))
+    for _ in range(10):
+        platform.apply(platform.level())
+    settled = platform.true_positions()[name].copy()
+    for _ in range(30):
+        platform.apply(platform.level())
+    assert np.linalg.norm(platform.true_positions()[name][:2] - settled[:2]) < 0.003
+
+
+@pytest.mark.parametrize("name", ["sphere", "puck", "cube"])
+@pytest.mark.parametrize("axis, sign", [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)])
+def test_a_tilt_sends_the_object_downhill(name: str, axis: int, sign: float) -> None:
+    platform = SurfacePlatform(LAYOUT)
+    platform.reset(_scene(name, module=0 if sign > 0 else 3))
+    start = platform.true_positions()[name].copy()
+    xy = np.asarray(LAYOUT.actuator_positions)
+    tilt = -sign * 0.35 * xy[:, axis]  # downhill towards sign * axis (20 degrees)
+    for _ in range(8):
+        platform.apply(tilt)
+    moved = platform.true_positions()[name] - start
+    assert sign * moved[axis] > 0.05
+    assert abs(moved[1 - axis]) < 0.3 * abs(moved[axis])
+
+
+def test_raising_a_shared_actuator_disturbs_the_neighbour_but_not_the_opposite_module() -> None:
+    platform = SurfacePlatform(LAYOUT)
+    platform.reset(
+        Scene(
+            (
+                PlacedObject(with_name(get_object("sphere"), "near"), *LAYOUT.module_center(2)),
+                PlacedObject(with_name(get_object("sphere"), "far"), *LAYOUT.module_center(1)),
+            )
+        )
+    )
+    start = platform.true_positions()
+    commands = np.zeros(9)
+    commands[[0, 3]] = 0.15  # the left column: A3 is shared by M0 and M2, A0 is M0's own
+    for _ in range(10):
+        platform.apply(commands)
+    end = platform.true_positions()
+    near = np.linalg.norm(end["near"][:2] - start["near"][:2])
+    far = np.linalg.norm(end["far"][:2] - start["far"][:2])
+    assert near > 0.02  # M2 shares A3: its surface tilts and the sphere rolls away from it
+    assert far < 0.005  # M1 shares neither actuator
+
+
+def test_an_object_that_crosses_the_outer_edge_falls_off() -> None:
+    platform = SurfacePlatform(LAYOUT)
+    platform.reset(_scene("sphere", module=1))
+    xy = np.asarray(LAYOUT.actuator_positions)
+    observations = [platform.apply(-0.4 * xy[:, 0]) for _ in range(30)]
+    kinds = _kinds(observations)
+    assert "object_off_platform" in kinds
+    assert platform.true_positions()["sphere"][2] < 0.3
+
+
+def test_actuators_follow_their_commands_with_the_fabric_backends_lag() -> None:
+    platform = SurfacePlatform(LAYOUT)
+    platform.reset(Scene())
+    commands = np.full(9, 0.1)
+    obs = platform.apply(commands)
+    expected = 0.1 * (1.0 - np.exp(-0.1 / 0.05))
+    np.testing.assert_allclose(obs.actuator_heights, expected, rtol=1e-6)
+    np.testing.assert_allclose(obs.applied_commands, commands)
+
+
+def test_registry_offers_fabric_and_surface_and_reads_a_parameter_file(tmp_path) -> None:
+    assert {"fabric", "surface", "sim", "mock", "hardware"} <= set(backend_names())
+    params = SurfaceParams(inner_edge_sag_m=0.03, provenance={"note": "test"})
+    path = save_params(params, tmp_path / "surface.yaml")
+    with create_platform("surface", LAYOUT, {"config": path}) as platform:
+        assert isinstance(platform, SurfacePlatform)
+        assert platform.params.inner_edge_sag_m == 0.03
+    with create_platform("surface", LAYOUT) as platform:
+        assert isinstance(platform, SurfacePlatform)
+        assert platform.params == default_params()
+
+
+def test_a_reach_task_succeeds_on_the_surface_backend() -> None:
+    platform = SurfacePlatform(LAYOUT)
+    start = LAYOUT.module_center(0)
+    target = (0.3, -0.2)
+    task = ReachTask(get_object("sphere"), start, target)
+    result = run_reach(platform, task, ReachConfig(mode="closed-loop"), seed=0)
+    assert result.outcome == "reached"
+    assert result.final_error_m < 0.03
+
+
+def test_a_large_scene_runs_with_dozens_of_objects() -> None:
+    layout = Layout(16, 16)
+    modules = range(0, layout.n_modules, 6)
+    scene = Scene(
+        tuple(
+            PlacedObject(with_name(get_object("sphere"), f"s{m}"), *layout.module_center(m))
+            for m in modules
+        )
+    )
+    platform = SurfacePlatform(layout)
+    obs = platform.reset(scene)
+    assert len(obs.objects) == len(scene.objects) >= 40
+    for _ in range(5):
+        obs = platform.apply(platform.level())
+    assert all(pose.valid for pose in obs.objects.values())
+    assert "object_off_platform" not in _kinds([obs])
