@@ -12,7 +12,15 @@ import importlib
 
 import typer
 
-COMMAND_MODULES: tuple[str, ...] = ("reach", "run", "experiment", "mocap", "hardware", "plan")
+COMMAND_MODULES: tuple[str, ...] = (
+    "reach",
+    "run",
+    "experiment",
+    "mocap",
+    "hardware",
+    "plan",
+    "surface",
+)
 
 
 def register_all(app: typer.Typer) -> None:

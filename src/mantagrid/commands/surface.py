@@ -1,0 +1,123 @@
+"""``mantagrid surface``: the reduced-order surface backend's tools.
+
+- ``mantagrid surface calibrate [--grid 2x2] [--out FILE] [--objects a,b] [--quick]`` fits
+  the surface model to the fabric simulation (static shapes, then short object paths) and
+  writes the parameter file, a figure beside it (``FILE`` with ``.png``) and a summary;
+  use the file with ``--backend surface --config FILE``.
+- ``mantagrid surface validate [--quick] [--out DIR] [--jobs N]`` runs the validation suite
+  (the same scenarios on both backends; the experiment ``surface-validation``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mantagrid.commands.common import GridOption, JsonOption, print_json
+
+DEFAULT_OBJECTS = "sphere,egg,apple,dice,cube,puck,cylinder"
+
+
+def calibrate(
+    grid: GridOption = "2x2",
+    out: Annotated[Path, typer.Option("--out", help="parameter file to write (YAML)")] = Path(
+        "runs/surface/surface-params.yaml"
+    ),
+    objects: Annotated[
+        str, typer.Option("--objects", help="comma-separated objects whose paths are fitted")
+    ] = DEFAULT_OBJECTS,
+    quick: Annotated[
+        bool, typer.Option("--quick", help="fewer shapes, sphere and puck only (a minute)")
+    ] = False,
+    seed: Annotated[int, typer.Option("--seed", help="seed of the random held-out shapes")] = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """Fit the surface backend to the fabric simulation and write its parameter file."""
+    from mantagrid.layout import Layout
+    from mantagrid.objects import resolve_object
+    from mantagrid.platform.surface.calibrate import calibrate as run_calibration
+    from mantagrid.platform.surface.calibrate import calibration_figure
+    from mantagrid.surface.fit import ShapeSearch
+    from mantagrid.surface.params import save_params
+
+    layout = Layout.from_grid(grid)
+    names = [name.strip() for name in objects.split(",") if name.strip()]
+    if quick:
+        names = [n for n in names if n in ("sphere", "puck")] or names[:1]
+    for name in names:
+        resolve_object(name)  # a clear error before minutes of simulation
+    search = (
+        ShapeSearch(
+            edge_profile_exponent=(0.6, 1.0),
+            interior_profile_exponent=(0.6, 1.0),
+            stretch_gain=(0.0, 40.0, 90.0),
+            cross_stretch=(0.0, 1.0),
+        )
+        if quick
+        else None
+    )
+
+    def progress(message: str) -> None:
+        if not as_json:
+            typer.echo(message, err=True)
+
+    result = run_calibration(
+        grid, names, seed=seed, n_random=1 if quick else 3, search=search, progress=progress
+    )
+    path = save_params(result.params, out)
+    figure = calibration_figure(result, layout, path.with_suffix(".png"))
+    summary = {
+        "params_file": str(path),
+        "figure": str(figure),
+        "shape_rmse_m": result.params.provenance["shape_rmse_m"],
+        "shape_rmse_bilinear_only_m": result.params.provenance["shape_rmse_bilinear_only_m"],
+        "shape_rmse_held_out_m": result.params.provenance["shape_rmse_held_out_m"],
+        "trajectories": [t.to_dict() for t in result.trajectories],
+    }
+    if as_json:
+        print_json(summary)
+        return
+    typer.echo(f"wrote {path}")
+    typer.echo(f"wrote {figure}")
+    typer.echo(
+        f"use it with: mantagrid reach --backend surface --config {path} ... "
+        "(or SurfaceConfig(params_file=...))"
+    )
+
+
+def validate(
+    quick: Annotated[bool, typer.Option("--quick", help="a small subset")] = False,
+    out: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
+    jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
+    no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
+) -> None:
+    """Run the same scenarios on the fabric and the surface backends and compare them."""
+    from mantagrid.experiments import experiment_module
+    from mantagrid.experiments.base import ExperimentOptions
+
+    name = "surface-validation"
+    folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
+    report = experiment_module(name).run(
+        ExperimentOptions(quick=quick, out_dir=folder, jobs=jobs, show_progress=not no_progress)
+    )
+    typer.echo(report.table_markdown)
+    if report.comparison:
+        typer.echo("")
+        typer.echo(report.comparison)
+    typer.echo("")
+    for path in report.files:
+        typer.echo(f"wrote {path}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``surface`` command group to the top-level app."""
+    group = typer.Typer(
+        name="surface",
+        help="The reduced-order surface backend: calibrate it, validate it against the fabric.",
+        no_args_is_help=True,
+    )
+    group.command("calibrate")(calibrate)
+    group.command("validate")(validate)
+    app.add_typer(group, name="surface")
