@@ -23,6 +23,14 @@ def register(app: typer.Typer) -> None:
             Path | None, typer.Option("--out", help="output folder (default runs/experiments/NAME)")
         ] = None,
         jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
+        backend: Annotated[
+            str,
+            typer.Option(
+                "--backend",
+                help="fabric (the MuJoCo fabric, default) or surface (the fast reduced-order "
+                "surface); rows of other backends are kept apart by their key",
+            ),
+        ] = "fabric",
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
@@ -34,6 +42,8 @@ def register(app: typer.Typer) -> None:
         module = experiment_module(name)
         if grid is not None:
             parse_grid(grid)
+        if backend not in ("fabric", "sim", "surface"):
+            raise ConfigError(f"experiments run on the fabric or surface backend, not {backend!r}")
         if mode is not None and mode not in ("timed", "closed-loop"):
             raise ConfigError(f"unknown passing mode {mode!r}; use timed or closed-loop")
         folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
@@ -44,6 +54,7 @@ def register(app: typer.Typer) -> None:
             jobs=jobs,
             show_progress=not no_progress,
             mode=mode,
+            backend=backend,
         )
         report = module.run(options)
         typer.echo(report.table_markdown)

@@ -20,9 +20,12 @@ SeedOption = Annotated[int, typer.Option("--seed", help="seed of tracker noise a
 TimeoutOption = Annotated[float, typer.Option("--timeout-s", help="give up after this (sim) time")]
 RunsOption = Annotated[Path, typer.Option("--runs-dir", help="where run folders go")]
 VideoOption = Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")]
-BackendOption = Annotated[str, typer.Option("--backend", help="sim, mock, or hardware")]
+BackendOption = Annotated[
+    str, typer.Option("--backend", help="fabric (or sim), surface, mock, or hardware")
+]
 ConfigOption = Annotated[
-    Path | None, typer.Option("--config", help="backend config file (hardware YAML)")
+    Path | None,
+    typer.Option("--config", help="backend config file: the hardware YAML, or surface parameters"),
 ]
 
 

@@ -24,7 +24,9 @@ def register(app: typer.Typer) -> None:
         seed: Annotated[int, typer.Option("--seed")] = 0,
         timeout_s: Annotated[float, typer.Option("--timeout-s")] = 120.0,
         runs_dir: Annotated[Path, typer.Option("--runs-dir")] = Path("runs"),
-        backend: Annotated[str, typer.Option("--backend", help="sim, mock or hardware")] = "sim",
+        backend: Annotated[
+            str, typer.Option("--backend", help="fabric (or sim), surface, mock or hardware")
+        ] = "sim",
         config: Annotated[Path | None, typer.Option("--config")] = None,
         as_json: JsonOption = False,
     ) -> None:

@@ -17,6 +17,7 @@ EXPERIMENTS: dict[str, str] = {
     "target-reaching": "mantagrid.experiments.target_reaching",
     "multi-object": "mantagrid.experiments.multi_object",
     "interference": "mantagrid.experiments.interference",
+    "surface-validation": "mantagrid.experiments.surface_validation",
 }
 
 

@@ -44,6 +44,8 @@ class ExperimentOptions:
     jobs: int = 1
     show_progress: bool = True
     mode: str | None = None
+    backend: str = "fabric"
+    """The platform backend the trials run on (``fabric`` or ``surface``)."""
     extra: Mapping[str, Any] = field(default_factory=dict)
 
 
@@ -58,6 +60,22 @@ class ExperimentReport:
 
 
 TrialFunction = Callable[[Trial, Path], dict[str, Any]]
+
+DEFAULT_BACKEND = "fabric"
+
+
+def on_backend(trials: list[Trial], backend: str) -> list[Trial]:
+    """The trials to run on ``backend``: on the default (fabric) backend they are unchanged;
+    on another the key gets the backend's name in front and the params a ``backend``."""
+    if backend in (DEFAULT_BACKEND, "sim"):
+        return trials
+    return [Trial(f"{backend}-{t.key}", {**t.params, "backend": backend}, t.seed) for t in trials]
+
+
+def trial_backend(trial: Trial) -> str:
+    return str(trial.params.get("backend", DEFAULT_BACKEND))
+
+
 """``fn(trial, runs_dir) -> row``; must be a module-level function (it may run in a worker)."""
 
 
@@ -232,6 +250,8 @@ def command_line(name: str, options: ExperimentOptions) -> str:
         parts.append(f"--grid {options.grid}")
     if options.mode:
         parts.append(f"--mode {options.mode}")
+    if options.backend not in (DEFAULT_BACKEND, "sim"):
+        parts.append(f"--backend {options.backend}")
     return " ".join(parts)
 
 

@@ -20,8 +20,10 @@ from mantagrid.experiments.base import (
     Trial,
     command_line,
     mean,
+    on_backend,
     paper_reference,
     run_trials,
+    trial_backend,
     write_table,
 )
 from mantagrid.experiments.simulate import leg_summary, simulate_reach_sequence
@@ -38,15 +40,23 @@ CYCLES = 2
 def trials(options: ExperimentOptions) -> list[Trial]:
     objects = ("sphere",) if options.quick else OBJECTS
     mode = options.mode or "timed"
-    return [
-        Trial(
-            f"{mode}-{obj}-{d}",
-            {"mode": mode, "object": obj, "direction": d, "cycles": 1 if options.quick else CYCLES},
-            0,
-        )
-        for obj in objects
-        for d in DIRECTIONS
-    ]
+    return on_backend(
+        [
+            Trial(
+                f"{mode}-{obj}-{d}",
+                {
+                    "mode": mode,
+                    "object": obj,
+                    "direction": d,
+                    "cycles": 1 if options.quick else CYCLES,
+                },
+                0,
+            )
+            for obj in objects
+            for d in DIRECTIONS
+        ],
+        options.backend,
+    )
 
 
 def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -62,6 +72,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
         seed=trial.seed,
         runs_dir=runs_dir,
         name=f"{NAME}-{trial.key}",
+        backend=trial_backend(trial),
     )
     a4 = layout.actuator_xy(4)
     distances = [math.hypot(c.x - a4[0], c.y - a4[1]) for c in run.crossings]

@@ -74,8 +74,10 @@ from mantagrid.experiments.base import (
     command_line,
     fmt,
     mean,
+    on_backend,
     paper_reference,
     run_trials,
+    trial_backend,
     write_table,
 )
 from mantagrid.layout import Layout
@@ -323,7 +325,7 @@ def trials(options: ExperimentOptions) -> list[Trial]:
                             seed,
                         )
                     )
-    return out
+    return on_backend(out, options.backend)
 
 
 # ------------------------------------------------------------------------------ programs
@@ -433,7 +435,7 @@ def _distance(layout: Layout, module: int, active: Sequence[int]) -> int:
 def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
     """Simulate one scenario with one strategy; return the passive objects' metrics."""
     from mantagrid.logs import RunWriter
-    from mantagrid.platform.sim.platform import SimPlatform
+    from mantagrid.platform.registry import create_platform
 
     scenario = SCENARIOS[trial.params["scenario"]]
     choice = STRATEGY_CHOICES[trial.params["strategy"]]
@@ -473,7 +475,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
     tracks: list[list[tuple[float, float]]] = [[] for _ in passives]
     times: list[float] = []
     outcomes: list[str] = []
-    platform = SimPlatform(layout)
+    platform = create_platform(trial_backend(trial), layout)
     with (
         RunWriter(
             root=runs_dir, name=f"{NAME}-{trial.key}", config=run_config, seed=trial.seed

@@ -18,8 +18,10 @@ from mantagrid.experiments.base import (
     ExperimentReport,
     Trial,
     command_line,
+    on_backend,
     paper_reference,
     run_trials,
+    trial_backend,
     write_table,
 )
 from mantagrid.layout import Layout
@@ -68,7 +70,10 @@ def trials(options: ExperimentOptions) -> list[Trial]:
     if options.grid:
         cases = tuple(c for c in CASES if c.startswith(options.grid))
     mode = options.mode or "closed-loop"
-    return [Trial(f"{case}-{mode}", {"case": case, "mode": mode}, 0) for case in cases]
+    return on_backend(
+        [Trial(f"{case}-{mode}", {"case": case, "mode": mode}, 0) for case in cases],
+        options.backend,
+    )
 
 
 def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -82,7 +87,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
         name=f"{NAME}-{trial.key}",
         show_progress=False,
     )
-    with create_platform("sim", layout) as platform:
+    with create_platform(trial_backend(trial), layout) as platform:
         result, run_dir = run_multi_job(platform, options)
     return {
         **trial.params,

@@ -21,8 +21,10 @@ from mantagrid.experiments.base import (
     Trial,
     command_line,
     mean,
+    on_backend,
     paper_reference,
     run_trials,
+    trial_backend,
     write_table,
 )
 from mantagrid.experiments.simulate import leg_summary, simulate_reach_sequence
@@ -40,11 +42,14 @@ def trials(options: ExperimentOptions) -> list[Trial]:
     n = 2 if options.quick else TRIALS
     mode = options.mode or "timed"
     grid = options.grid or "2x2"
-    return [
-        Trial(f"{grid}-{mode}-{obj}-{k}", {"grid": grid, "mode": mode, "object": obj}, seed=k)
-        for obj in objects
-        for k in range(n)
-    ]
+    return on_backend(
+        [
+            Trial(f"{grid}-{mode}-{obj}-{k}", {"grid": grid, "mode": mode, "object": obj}, seed=k)
+            for obj in objects
+            for k in range(n)
+        ],
+        options.backend,
+    )
 
 
 def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -60,6 +65,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
         seed=trial.seed,
         runs_dir=runs_dir,
         name=f"{NAME}-{trial.key}",
+        backend=trial_backend(trial),
     )
     # split the track at the end of the first leg
     legs: list[list[list[float]]] = [[], []]

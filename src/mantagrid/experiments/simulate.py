@@ -54,7 +54,7 @@ def simulate_reach_sequence(
     seed: int,
     runs_dir: Path,
     name: str,
-    backend: str = "sim",
+    backend: str = "fabric",
     figure: bool = True,
 ) -> SimulatedRun:
     layout = Layout.from_grid(grid)

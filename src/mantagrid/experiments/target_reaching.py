@@ -17,8 +17,10 @@ from mantagrid.experiments.base import (
     Trial,
     command_line,
     mean,
+    on_backend,
     paper_reference,
     run_trials,
+    trial_backend,
     write_table,
 )
 from mantagrid.experiments.simulate import leg_summary, simulate_reach_sequence
@@ -44,7 +46,7 @@ def trials(options: ExperimentOptions) -> list[Trial]:
                 out.append(
                     Trial(f"{grid}-{mode}-{obj}", {"grid": grid, "mode": mode, "object": obj}, 0)
                 )
-    return out
+    return on_backend(out, options.backend)
 
 
 def task_for(grid: str) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -70,6 +72,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
         seed=trial.seed,
         runs_dir=runs_dir,
         name=f"{NAME}-{trial.key}",
+        backend=trial_backend(trial),
     )
     return {
         **trial.params,
