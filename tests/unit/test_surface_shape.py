@@ -57,7 +57,9 @@ def test_surface_is_continuous_across_module_boundaries(
 ) -> None:
     heights = _heights(layout, seed)
     shape = SurfaceShape(layout, PARAMS)
-    eps = 1e-9
+    # profiles with an exponent below 1 are continuous with an infinite slope at the
+    # boundary ((4t)^0.6 at t = 1e-12 is 1e-7 of the sag): hence a very small step
+    eps = 1e-12
     pitch = layout.pitch_m
     for c in range(1, layout.cols):  # vertical boundaries
         x = layout.x_min + c * pitch

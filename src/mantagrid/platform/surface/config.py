@@ -43,11 +43,11 @@ class SurfaceConfig(BaseModel):
     tracker: TrackerConfig = TrackerConfig()
     solver_iterations: int = Field(30, ge=1, le=1000)
     noslip_iterations: int = Field(
-        2,
+        1,
         ge=0,
         le=100,
         description="MuJoCo's no-slip solver passes: without them the soft friction lets a "
-        "resting sphere creep (3.6 cm in 20 s on a level module)",
+        "resting sphere creep (3.6 cm in 20 s on a level module; 0.04 mm with one pass)",
     )
     object_settle_s: float = Field(0.5, ge=0.0, le=20.0)
     drop_height_m: float = Field(0.003, ge=0.0, le=0.2)
