@@ -113,3 +113,15 @@ def test_task_file_names_repeated_objects(tmp_path: Path) -> None:
 def test_bad_task_files(data: object, needle: str) -> None:
     with pytest.raises(ConfigError, match=needle):
         parse_tasks(data, LAYOUT)
+
+
+def test_colocated_objects_leave_the_module_to_an_obstacle_or_the_first() -> None:
+    from mantagrid.runtime.parallel import colocated
+
+    assert colocated([("a", 1, False), ("b", 2, False)]) == {}
+    # a finished or parked object keeps its module; a moving one pushed in is displaced
+    assert colocated([("a", 3, False), ("b", 3, True)]) == {"a": "b"}
+    # two moving objects: the first keeps it
+    assert colocated([("a", 3, False), ("b", 3, False), ("c", None, False)]) == {"b": "a"}
+    # two obstacles: one is enough to block the module, the other is left out too
+    assert colocated([("a", 0, True), ("b", 0, True), ("c", 0, False)]) == {"b": "a", "c": "a"}

@@ -240,11 +240,38 @@ def run_parallel(
         pose = observation.objects[name]
         return layout.module_at(*pose.xy) if pose.valid else None
 
-    def start_programs() -> tuple[StepClock, dict[str, _Live]]:
+    def start_programs(replan: bool) -> tuple[StepClock, dict[str, _Live]]:
+        modules = {t.name: current_module(t.name) for t in tasks}
+        skip: set[str] = set()
+        if replan:
+            for name, occupant in colocated(
+                [
+                    (t.name, modules[t.name], t.parked or t.name in results)
+                    for t in tasks
+                    if modules[t.name] is not None
+                ]
+            ).items():
+                skip.add(name)
+                task = by_name[name]
+                if task.parked or name in results:
+                    continue  # a second obstacle in a module that is blocked already
+                # pushed into a module another object holds: no plan can start from there,
+                # so this object is given up and the others go on
+                results[name] = _unfinished(name, task, observation, carried, "displaced")
+                all_events.append(
+                    TaskEvent(
+                        observation.time_s,
+                        "displaced",
+                        f"{name} shares M{modules[name]} with {occupant}: left out of the plan",
+                        {"object": name, "module": modules[name]},
+                    )
+                )
         plan_tasks = []
         for task in tasks:
-            module = current_module(task.name)
+            module = modules[task.name]
             finished = task.name in results
+            if task.name in skip:
+                continue
             if module is None:
                 if finished or task.parked:
                     continue  # lost or untracked: no longer an obstacle the planner can use
@@ -275,7 +302,7 @@ def run_parallel(
             live[pt.name] = _Live(program, gen, next(gen))
         return clock, live
 
-    clock, live = start_programs()
+    clock, live = start_programs(replan=False)
     replans = 0
     replan_wanted = False
     limit = int(math.ceil((config.timeout_s * 4 + 60.0) / platform.control_period_s))
@@ -329,7 +356,7 @@ def run_parallel(
                     )
                     entry.gen.close()
                 try:
-                    clock, live = start_programs()
+                    clock, live = start_programs(replan=True)
                 except PlanningError as err:
                     all_events.append(
                         TaskEvent(observation.time_s, "plan_failed", f"cannot replan: {err}")
@@ -429,6 +456,24 @@ def _compensation_writes(
         if own:
             out.append(WriteRequest("compensation", "compensation", module, own))
     return out
+
+
+def colocated(entries: Sequence[tuple[str, int | None, bool]]) -> dict[str, str]:
+    """Objects that share a module with another, each mapped to the one that keeps it.
+
+    ``entries`` are (name, module, is_obstacle) in task order, where an obstacle is a parked
+    or finished object. A module goes to its first obstacle, else to its first object; the
+    others in it are returned (a planner cannot start two objects in one module).
+    """
+    keeper: dict[int, str] = {}
+    for name, module, _obstacle in sorted(entries, key=lambda e: not e[2]):
+        if module is not None and module not in keeper:
+            keeper[module] = name
+    return {
+        name: keeper[module]
+        for name, module, _ in entries
+        if module is not None and keeper[module] != name
+    }
 
 
 def _role(role: str) -> Role:

@@ -68,6 +68,7 @@ Outcome = Literal[
     "retries_exhausted",
     "replans_exhausted",
     "plan_failed",
+    "displaced",
 ]
 
 LOST_EVENTS = frozenset({"object_off_platform", "object_below_fabric"})
