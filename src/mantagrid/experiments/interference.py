@@ -92,6 +92,8 @@ REPEATS = 3
 BEYOND_REPEATS = 1
 """Seeds of the 3x3 and 1x4 scenarios (the full run stays under 15 minutes on 1 core)."""
 MAX_SIM_S = 15.0
+MEASURABLE_RMSE_M = 1e-4
+"""Below 0.1 mm without compensation a percentage reduction means nothing: reported as —."""
 RAMP_S = 0.5
 """Open-loop slopes rise and fall linearly over this time (not as steps, which launch light
 objects off the fast simulated actuators: time constant 0.05 s)."""
@@ -605,7 +607,10 @@ def summarise(rows: Sequence[Mapping[str, Any]], passive_index: int = 0) -> list
         rmse_none = mean([g["rmse"] for g in base])
         delta = (
             None
-            if rmse is None or rmse_none is None or rmse_none == 0 or label == "none"
+            if rmse is None
+            or rmse_none is None
+            or rmse_none < MEASURABLE_RMSE_M
+            or label == "none"
             else 100.0 * (rmse_none - rmse) / rmse_none
         )
         out.append(
@@ -968,8 +973,6 @@ def run(options: ExperimentOptions) -> ExperimentReport:
         description=NAME,
     )
     command = command_line(NAME, options)
-    if options.grid:
-        command += f" --grid {options.grid}"
     paper_rows = [r for r in rows if r["grid"] == "2x2"]
     summary = summarise(paper_rows) if paper_rows else []
     files: list[Path] = []
@@ -977,7 +980,8 @@ def run(options: ExperimentOptions) -> ExperimentReport:
     notes = (
         "Displacement of the passive object from its start, metres, mean over repeats "
         "(RMSE_xy = sqrt(mean d^2) over the manipulation, d_max, d_fin at its end); "
-        "lost = left its module in k of n repeats; delta = % RMSE reduction against none. "
+        "lost = left its module in k of n repeats; delta = % RMSE reduction against none "
+        "(— where none stays under 0.1 mm). "
         "paper_*: Table II (hardware). comp: the paper's strategy, applied to the passive "
         "object's module; level: ours, on every neighbour of the active module."
     )
