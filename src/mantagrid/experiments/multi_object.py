@@ -63,6 +63,9 @@ def case_tasks(case: str) -> tuple[str, list[ObjectTask]]:
 
 
 CASES = ("2x2-paper", "3x3-two-spheres", "4x4-four", "6x6-eight")
+SEEDS = {"2x2-paper": 4, "3x3-two-spheres": 4}
+"""The paper's cases run with several seeds (the controllers' dither): their outcome on the
+fabric depends on it. The larger cases run once."""
 
 
 def trials(options: ExperimentOptions) -> list[Trial]:
@@ -71,7 +74,13 @@ def trials(options: ExperimentOptions) -> list[Trial]:
         cases = tuple(c for c in CASES if c.startswith(options.grid))
     mode = options.mode or "closed-loop"
     return on_backend(
-        [Trial(f"{case}-{mode}", {"case": case, "mode": mode}, 0) for case in cases],
+        [
+            Trial(
+                f"{case}-{mode}" + (f"-s{seed}" if seed else ""), {"case": case, "mode": mode}, seed
+            )
+            for case in cases
+            for seed in range(1 if options.quick else SEEDS.get(case, 1))
+        ],
         options.backend,
     )
 
@@ -122,10 +131,22 @@ def run(options: ExperimentOptions) -> ExperimentReport:
         description=NAME,
     )
     per_object = [
-        {"case": r["case"], "mode": r["mode"], **o, "makespan": r["makespan"]}
+        {"case": r["case"], "mode": r["mode"], "seed": r["seed"], **o, "makespan": r["makespan"]}
         for r in rows
         for o in r["per_object"]
     ]
+    by_case = []
+    for case in dict.fromkeys(r["case"] for r in rows):
+        runs = [r for r in rows if r["case"] == case]
+        by_case.append(
+            {
+                "case": case,
+                "runs": len(runs),
+                "all_reached": sum(r["reached"] == r["objects"] for r in runs),
+                "objects_reached": sum(r["reached"] for r in runs),
+                "objects": sum(r["objects"] for r in runs),
+            }
+        )
     ref = paper_reference()["experiments"]["multi_object"]
     command = command_line(NAME, options)
     notes = (
@@ -137,7 +158,7 @@ def run(options: ExperimentOptions) -> ExperimentReport:
     md, csv_path, table = write_table(
         options.out_dir,
         "summary",
-        ["case", "mode", "object", "success", "final_error_m", "outcome", "makespan"],
+        ["case", "mode", "seed", "object", "success", "final_error_m", "outcome", "makespan"],
         per_object,
         title="Multi-object manipulation: every object's outcome",
         notes=notes,
@@ -146,18 +167,40 @@ def run(options: ExperimentOptions) -> ExperimentReport:
     md2, csv2, cases_table = write_table(
         options.out_dir,
         "cases",
-        ["case", "grid", "objects", "reached", "makespan", "replans", "arbitrations", "time_s"],
+        [
+            "case",
+            "seed",
+            "grid",
+            "objects",
+            "reached",
+            "makespan",
+            "replans",
+            "arbitrations",
+            "time_s",
+        ],
         rows,
-        title="Multi-object manipulation: per case",
+        title="Multi-object manipulation: per run",
+        command=command,
+    )
+    md3, csv3, seeds_table = write_table(
+        options.out_dir,
+        "seeds",
+        ["case", "runs", "all_reached", "objects_reached", "objects"],
+        by_case,
+        title="Multi-object manipulation: runs (seeds) in which every object reached",
         command=command,
     )
     figures = []
     for row in rows:
         src = Path(row["run_dir"]) / "trajectory.png"
         if src.is_file():
-            dst = options.out_dir / f"{row['case']}-{row['mode']}.png"
+            suffix = f"-s{row['seed']}" if row["seed"] else ""
+            dst = options.out_dir / f"{row['case']}-{row['mode']}{suffix}.png"
             dst.write_bytes(src.read_bytes())
             figures.append(dst)
     return ExperimentReport(
-        NAME, cases_table + "\n\n" + table, [md, csv_path, md2, csv2, *figures], notes
+        NAME,
+        seeds_table + "\n\n" + cases_table + "\n\n" + table,
+        [md, csv_path, md2, csv2, md3, csv3, *figures],
+        notes,
     )
