@@ -607,10 +607,7 @@ def summarise(rows: Sequence[Mapping[str, Any]], passive_index: int = 0) -> list
         rmse_none = mean([g["rmse"] for g in base])
         delta = (
             None
-            if rmse is None
-            or rmse_none is None
-            or rmse_none < MEASURABLE_RMSE_M
-            or label == "none"
+            if rmse is None or rmse_none is None or rmse_none < MEASURABLE_RMSE_M or label == "none"
             else 100.0 * (rmse_none - rmse) / rmse_none
         )
         out.append(
