@@ -20,34 +20,17 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from mantagrid.errors import SimulationError
 from mantagrid.layout import Layout
-from mantagrid.platform.base import (
-    ActuatorLimits,
-    FloatArray,
-    Observation,
-    Platform,
-    PlatformEvent,
-    Scene,
-)
+from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, PlatformEvent, Scene
+from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
 from mantagrid.platform.surface.builder import SurfaceModel, build_surface_model
 from mantagrid.platform.surface.config import SurfaceConfig
-from mantagrid.platform.tracking import SimulatedTracker
 from mantagrid.surface.params import SurfaceParams, default_params, load_params
 from mantagrid.surface.shape import BoolArray, SurfaceShape
 
 _PARKED_Z = -10.0
 FEW_OBJECTS = 6
 """Up to this many objects the surface is evaluated point by point in Python floats."""
-_EVENT_TEXT = {
-    "object_off_platform": "left the platform",
-    "object_outside_workspace": "left the workspace (on the fabric margin)",
-    "object_below_fabric": "went through the fabric",
-}
-
-
-def _yaw_quat(yaw: float) -> FloatArray:
-    return np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
 
 
 def tilt_quaternions(
@@ -66,7 +49,7 @@ def tilt_quaternions(
     return quat
 
 
-class SurfacePlatform(Platform):
+class SurfacePlatform(MujocoPlatform):
     """A platform whose sheet is a computed surface: fast, for sweeps and large grids."""
 
     def __init__(
@@ -87,30 +70,19 @@ class SurfacePlatform(Platform):
             layout,
             ActuatorLimits(-self.config.stroke_m, self.config.stroke_m, self.config.rest_height_m),
             self.config.control_period_s,
+            self.config.timestep_s,
+            self.config.tracker,
         )
-        steps = self.config.control_period_s / self.config.timestep_s
-        if abs(steps - round(steps)) > 1e-6:
-            raise SimulationError(
-                f"control period {self.config.control_period_s} s is not a whole number of "
-                f"physics steps of {self.config.timestep_s} s"
-            )
-        self._substeps = int(round(steps))
         tau = self.config.actuator_timeconst_s
         self._alpha = 1.0 if tau == 0.0 else 1.0 - math.exp(-self.config.timestep_s / tau)
         self.shape = SurfaceShape(layout, params)
         self._built: SurfaceModel | None = None
-        self._data: mujoco.MjData | None = None
-        self._tracker: SimulatedTracker | None = None
-        self._applied = np.zeros(layout.n_actuators)
         self._heights = np.zeros(layout.n_actuators)
         self._sags: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._sag_heights = np.zeros(layout.n_actuators)
         self._rates = np.zeros(layout.n_actuators)
         self._in_contact = np.zeros(0, dtype=bool)
         self._tile_offset = self.config.rest_height_m + self.params.contact_offset_m
-        self._reported: set[tuple[str, str]] = set()
-        self._warnings = np.zeros(int(mujoco.mjtWarning.mjNWARNING), dtype=int)
-        self._renderers: dict[tuple[int, int], Any] = {}
 
     # ------------------------------------------------------------------ model access
     @property
@@ -118,16 +90,6 @@ class SurfacePlatform(Platform):
         if self._built is None:
             self._built = build_surface_model(self.layout, self.config, self.params, ())
         return self._built
-
-    @property
-    def model(self) -> mujoco.MjModel:
-        return self.built.model
-
-    @property
-    def data(self) -> mujoco.MjData:
-        if self._data is None:
-            raise SimulationError("no simulation state yet: call reset() first")
-        return self._data
 
     def describe(self) -> dict[str, Any]:
         info = super().describe()
@@ -153,79 +115,27 @@ class SurfacePlatform(Platform):
         self._applied = np.zeros(self.n_actuators)
         self._rates = np.zeros(self.n_actuators)
         self._sags = None
-        offset = self.config.rest_height_m + self.params.contact_offset_m
         for index, obj in enumerate(scene.objects):
             z, _ = self.shape.height(obj.x, obj.y, self._heights)
             adr = built.object_qpos[index]
             data.qpos[adr : adr + 3] = (
                 obj.x,
                 obj.y,
-                float(z) + offset + obj.spec.half_height_m + self.config.drop_height_m,
+                float(z) + self._tile_offset + obj.spec.half_height_m + self.config.drop_height_m,
             )
-            data.qpos[adr + 3 : adr + 7] = _yaw_quat(obj.yaw_rad)
+            data.qpos[adr + 3 : adr + 7] = yaw_quaternion(obj.yaw_rad)
         mujoco.mj_forward(built.model, data)
         self._advance(int(round(self.config.object_settle_s / self.config.timestep_s)))
-        data.time = 0.0
-        self._reported = set()
-        self._warnings = np.array([w.number for w in data.warning], dtype=int)
-        self._tracker = SimulatedTracker(self.config.tracker, scene.names, scene.seed)
-        self._capture()
-        return self._observe(self._scan(scene))
-
-    def _apply(self, applied: FloatArray) -> Observation:
-        tracker = self._tracker
-        assert tracker is not None and self._scene is not None
-        data = self.data
-        self._applied = applied.copy()
-        timestep = self.config.timestep_s
-        remaining = self._substeps
-        while remaining > 0:
-            until_frame = math.ceil((tracker.next_time_s() - data.time) / timestep - 1e-6)
-            chunk = max(1, min(remaining, until_frame))
-            self._advance(chunk)
-            remaining -= chunk
-            if tracker.due(float(data.time)):
-                self._capture()
-        self._check_finite()
-        return self._observe(self._scan(self._scene))
-
-    def _close(self) -> None:
-        for renderer in self._renderers.values():
-            renderer.close()
-        self._renderers.clear()
-        self._data = None
+        return self._start_tracking(scene)
 
     # ------------------------------------------------------------------ queries
     def actuator_heights(self) -> FloatArray:
         return self._heights.copy()
 
-    def true_positions(self) -> dict[str, FloatArray]:
-        built = self.built
-        return {
-            obj.name: np.array(self.data.xpos[body], dtype=float)
-            for obj, body in zip(built.objects, built.object_body, strict=True)
-        }
-
-    def true_quaternions(self) -> dict[str, FloatArray]:
-        built = self.built
-        return {
-            obj.name: np.array(self.data.xquat[body], dtype=float)
-            for obj, body in zip(built.objects, built.object_body, strict=True)
-        }
-
     def surface_height(self, x: float, y: float) -> float:
         """Height of the sheet's mid-surface at (x, y) (absolute z, metres)."""
         z, _ = self.shape.height(x, y, self._heights)
         return float(z) + self.config.rest_height_m
-
-    def render(self, width: int = 640, height: int = 480, camera: str = "overview") -> np.ndarray:
-        """An RGB frame of the objects and their contact tiles (needs an OpenGL context)."""
-        key = (width, height)
-        if key not in self._renderers:
-            self._renderers[key] = mujoco.Renderer(self.model, height=height, width=width)
-        renderer = self._renderers[key]
-        renderer.update_scene(self.data, camera=camera)
-        return np.asarray(renderer.render())
 
     # ------------------------------------------------------------------ stepping
     def _advance(self, n: int) -> None:
@@ -301,30 +211,7 @@ class SurfacePlatform(Platform):
         if push.any():
             velocity[selected[push], :3] = linear[push] + deficit[push, None] * normal[push]
 
-    def _check_finite(self) -> None:
-        data = self.data
-        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
-            raise SimulationError(
-                f"the surface simulation diverged at t={data.time:.3f} s: non-finite state"
-            )
-        for name in ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC"):
-            index = int(getattr(mujoco.mjtWarning, name))
-            if data.warning[index].number > self._warnings[index]:
-                raise SimulationError(
-                    f"the surface simulation diverged at t={data.time:.3f} s "
-                    f"(MuJoCo reported {name} and reset the state)"
-                )
-
-    def _capture(self) -> None:
-        assert self._tracker is not None
-        bodies = self.built.object_body
-        self._tracker.capture_arrays(
-            float(self.data.time), self.data.xpos[bodies], self.data.xquat[bodies]
-        )
-
-    def _scan(self, scene: Scene) -> tuple[PlatformEvent, ...]:
-        events: list[PlatformEvent] = []
-        time_s = float(self.data.time)
+    def _scan_objects(self, scene: Scene, events: list[PlatformEvent], time_s: float) -> None:
         floor_z = self.config.rest_height_m - self.config.lost_below_rest_m
         rest = self.config.rest_height_m
         positions = self.data.xpos[self.built.object_body]
@@ -342,42 +229,3 @@ class SurfacePlatform(Platform):
                 self._report(events, spec.name, "object_outside_workspace", time_s, pos)
             if z < float(surface[index]) + rest - 0.5 * spec.half_height_m:
                 self._report(events, spec.name, "object_below_fabric", time_s, pos)
-        counts = np.array([w.number for w in self.data.warning], dtype=int)
-        for raised in np.flatnonzero(counts > self._warnings):
-            warning = mujoco.mjtWarning(int(raised)).name
-            events.append(
-                PlatformEvent(
-                    time_s,
-                    "solver_warning",
-                    f"MuJoCo warning {warning} ({counts[raised] - self._warnings[raised]} new)",
-                    {"warning": warning, "count": int(counts[raised])},
-                )
-            )
-        self._warnings = counts
-        return tuple(events)
-
-    def _report(
-        self, events: list[PlatformEvent], name: str, kind: str, time_s: float, pos: FloatArray
-    ) -> None:
-        if (name, kind) in self._reported:
-            return
-        self._reported.add((name, kind))
-        events.append(
-            PlatformEvent(
-                time_s,
-                kind,
-                f"object {name!r} {_EVENT_TEXT[kind]} at ({pos[0]:.3f}, {pos[1]:.3f}, "
-                f"{pos[2]:.3f}) m",
-                {"object": name, "position": [float(v) for v in pos]},
-            )
-        )
-
-    def _observe(self, events: tuple[PlatformEvent, ...]) -> Observation:
-        assert self._tracker is not None
-        return Observation(
-            time_s=float(self.data.time),
-            objects=self._tracker.latest(),
-            actuator_heights=self.actuator_heights(),
-            applied_commands=self._applied.copy(),
-            events=events,
-        )
