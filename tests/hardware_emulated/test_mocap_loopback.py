@@ -289,7 +289,14 @@ def test_no_server_raises_mocap_error_quickly() -> None:
 
 
 def test_a_server_that_never_streams_raises_mocap_error() -> None:
-    with emulator(CircleTrajectory(), rate_hz=0.1) as server:  # its one frame went to nobody
+    with emulator(CircleTrajectory(), rate_hz=0.1) as server:
+        # At 0.1 Hz the server sends one frame at start and the next 10 s later. Wait until
+        # that first frame has gone (to nobody) so that the tracker connects to a silent server;
+        # on a loaded machine the thread can start late and the frame would reach the tracker.
+        deadline = time.monotonic() + 5.0
+        while server.stats.frames_sent < 1 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert server.stats.frames_sent == 1
         config = tracker_config(server, {"puck": 1}, first_frame_timeout_s=0.3)
         start = time.monotonic()
         with pytest.raises(MocapError, match="no NatNet frame arrived"), MocapTracker(config):
