@@ -34,6 +34,9 @@ class Trial:
     """Unique within the experiment; names the row file and the run folder."""
     params: Mapping[str, Any]
     seed: int = 0
+    definition: str = ""
+    """A fingerprint of what the params name (e.g. a hash of the scenario they select): a
+    stored row made under another definition is stale and the trial runs again."""
 
 
 @dataclass(frozen=True)
@@ -69,7 +72,10 @@ def on_backend(trials: list[Trial], backend: str) -> list[Trial]:
     on another the key gets the backend's name in front and the params a ``backend``."""
     if backend in (DEFAULT_BACKEND, "sim"):
         return trials
-    return [Trial(f"{backend}-{t.key}", {**t.params, "backend": backend}, t.seed) for t in trials]
+    return [
+        Trial(f"{backend}-{t.key}", {**t.params, "backend": backend}, t.seed, t.definition)
+        for t in trials
+    ]
 
 
 def trial_backend(trial: Trial) -> str:
@@ -87,6 +93,8 @@ def _row_path(out_dir: Path, key: str) -> Path:
 def _run_one(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, Any]:
     row = fn(trial, out_dir / "runs")
     row = {"trial": trial.key, "seed": trial.seed, **row}
+    if trial.definition:
+        row["definition"] = trial.definition
     path = _row_path(out_dir, trial.key)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(".tmp")
@@ -112,7 +120,8 @@ def run_trials(
     show_progress: bool = True,
     description: str = "trials",
 ) -> list[dict[str, Any]]:
-    """Run every trial not already stored under ``out_dir/rows``; return all rows in order."""
+    """Run every trial not already stored under ``out_dir/rows`` (with the same seed and
+    definition); return all rows in order."""
     keys = [t.key for t in trials]
     if len(set(keys)) != len(keys):
         raise ExperimentError("trial keys must be unique")
@@ -123,8 +132,13 @@ def run_trials(
     todo: list[Trial] = []
     for trial in trials:
         path = _row_path(out_dir, trial.key)
-        if path.is_file():
-            rows[trial.key] = json.loads(path.read_text())
+        stored = json.loads(path.read_text()) if path.is_file() else None
+        if (
+            stored is not None
+            and stored.get("seed", trial.seed) == trial.seed
+            and stored.get("definition", "") == trial.definition
+        ):
+            rows[trial.key] = stored
         else:
             todo.append(trial)
     progress_cm, advance = _progress(show_progress, len(trials), len(rows), description)

@@ -9,9 +9,16 @@ the merged commands go to the platform. See ``docs/interference.md``.
 
 Scenarios on 2x2 (the paper's Fig. "spatial configurations"):
 
-* ``target_adjacent`` (a): target reaching on M0, from its centre to a point 0.1 m towards
-  the central actuator A4; passive object on M2 (shares A3, A4).
+* ``target_adjacent`` (a): target reaching on M0, a tour of the module's axes
+  (:data:`TARGET_TOUR`: 0.1 m from the centre towards M2, back, 0.1 m towards M1, back);
+  passive object on M2 (shares A3, A4).
 * ``target_diagonal`` (b): the same, passive object on M3 (shares A4); no paper strategy.
+
+  Why a tour along the axes: a tilt along an axis moves both shared actuators of the
+  edge-adjacent module and one of the diagonal module's, so on planar (bilinear) modules the
+  adjacent passive centre gets sqrt(2) times the diagonal one's slope. A reach along the
+  diagonal towards A4 (our first design) moves A4 alone, and gives both passive modules the
+  same slope by symmetry: it cannot show the difference the paper reports.
 * ``passing_perpendicular`` (c): the sphere is passed M0 → M1 (timed, the paper's
   Algorithm 1, through the reach program: pass, settle, position control in M1); passive on
   M2. The pass raises A0, A3 and lowers A1, A4: one shared actuator of M2 rises.
@@ -51,6 +58,7 @@ step of the manipulation (from its start to the end of the active program, at mo
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Generator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -92,6 +100,7 @@ REPEATS = 3
 BEYOND_REPEATS = 1
 """Seeds of the 3x3 and 1x4 scenarios (the full run stays under 15 minutes on 1 core)."""
 MAX_SIM_S = 15.0
+"""The longest manipulation of a scenario, unless the scenario says otherwise (tours)."""
 MEASURABLE_RMSE_M = 1e-4
 """Below 0.1 mm without compensation a percentage reduction means nothing: reported as —."""
 RAMP_S = 0.5
@@ -100,9 +109,29 @@ objects off the fast simulated actuators: time constant 0.05 s)."""
 PLACEMENT_JITTER_M = 0.01
 """Repeats differ by the seed: every object starts within this distance of its module's
 centre (uniform in a disc), and the seed drives the controllers' dither and the tracker."""
+SETTLE_S = 2.0
+"""Level hold after placement, before the manipulation and the measurement start: a sphere
+placed off its module's sag bottom rolls up to 4.5 mm in the first second (measured), which
+is not interference."""
+STILL_S = 12.0
+"""The ``still_*`` scenarios hold the platform level this long (about a target tour)."""
 REACH_OFFSET_M = 0.1
+FAR_TOUR_OFFSET_M = 0.18
+"""The far tours (``target_*_far``): waypoints 0.18 m from the centre, 7 cm inside the
+module's edges, so that the controller tilts further (shared actuators up to about 0.09 m
+instead of 0.045 m)."""
+TOUR_MAX_SIM_S = 30.0
 
-TaskKind = Literal["reach", "pass", "slope"]
+
+def _tour(offset_m: float) -> tuple[tuple[float, float], ...]:
+    """Waypoints from 2x2 M0's centre: towards M2 (-y), back, towards M1 (+x), back."""
+    return ((0.0, -offset_m), (0.0, 0.0), (offset_m, 0.0), (0.0, 0.0))
+
+
+TARGET_TOUR = _tour(REACH_OFFSET_M)
+"""Target reaching on 2x2 M0 (the paper's scenarios a and b)."""
+
+TaskKind = Literal["reach", "tour", "pass", "slope", "still"]
 Protect = Literal["object", "ring"]
 
 
@@ -110,6 +139,8 @@ Protect = Literal["object", "ring"]
 @dataclass(frozen=True)
 class ActiveTask:
     """What the active object does: ``reach`` a point ``offset`` from its module's centre,
+    ``tour`` the ``waypoints`` (offsets from the centre, one reach after the other),
+    stay ``still`` (the platform held level for :data:`STILL_S`: the noise floor),
     ``pass`` to module ``dst`` (the reach program, timed mode: centre, pass, settle, position
     control in ``dst``), or an open-loop ``slope`` (:func:`slope_program`) towards ``dst`` or,
     without ``dst``, out of the grid in the unit step ``offset``."""
@@ -120,6 +151,7 @@ class ActiveTask:
     dst: int | None = None
     h_raise_m: float | None = None
     """Passing height (default: the active object's timed schedule)."""
+    waypoints: tuple[tuple[float, float], ...] = ()
 
     def schedule(self) -> PassingSchedule:
         base = timed_schedule_for(ACTIVE_OBJECT)
@@ -172,9 +204,7 @@ class Scenario:
     objects: tuple[str, ...] = PASSIVE_OBJECTS
     paper_row: str | None = None
     """The row of the paper's Table II this scenario is compared with."""
-
-
-_DIAG = REACH_OFFSET_M / math.sqrt(2.0)
+    max_sim_s: float = MAX_SIM_S
 
 
 def _toward(layout: Layout, src: int, dst: int) -> tuple[float, float]:
@@ -184,25 +214,61 @@ def _toward(layout: Layout, src: int, dst: int) -> tuple[float, float]:
 
 
 def _scenarios() -> dict[str, Scenario]:
-    reach_m0 = ActiveTask("reach", 0, (_DIAG, -_DIAG))
+    tour_m0 = ActiveTask("tour", 0, waypoints=TARGET_TOUR)
+    far_m0 = ActiveTask("tour", 0, waypoints=_tour(FAR_TOUR_OFFSET_M))
     three = Layout(3, 3)
     out = [
         Scenario(
             "target_adjacent",
             "2x2",
-            (reach_m0,),
+            (tour_m0,),
             (2,),
             ("none", "stabilise", "level"),
             ("stabilise",),
             paper_row="target_adjacent",
+            max_sim_s=TOUR_MAX_SIM_S,
         ),
         Scenario(
             "target_diagonal",
             "2x2",
-            (reach_m0,),
+            (tour_m0,),
             (3,),
             ("none", "level"),
             paper_row="target_diagonal",
+            max_sim_s=TOUR_MAX_SIM_S,
+        ),
+        Scenario(
+            "still_adjacent",
+            "2x2",
+            (ActiveTask("still", 0),),
+            (2,),
+            ("none",),
+        ),
+        Scenario(
+            "still_diagonal",
+            "2x2",
+            (ActiveTask("still", 0),),
+            (3,),
+            ("none",),
+        ),
+        Scenario(
+            "target_adjacent_far",
+            "2x2",
+            (far_m0,),
+            (2,),
+            ("none", "stabilise", "level"),
+            ("stabilise",),
+            paper_row="target_adjacent",
+            max_sim_s=TOUR_MAX_SIM_S,
+        ),
+        Scenario(
+            "target_diagonal_far",
+            "2x2",
+            (far_m0,),
+            (3,),
+            ("none", "level"),
+            paper_row="target_diagonal",
+            max_sim_s=TOUR_MAX_SIM_S,
         ),
         Scenario(
             "passing_perpendicular",
@@ -325,9 +391,17 @@ def trials(options: ExperimentOptions) -> list[Trial]:
                             f"{scenario.key}-{obj}-{label}-s{seed}",
                             {"scenario": scenario.key, "object": obj, "strategy": label},
                             seed,
+                            definition(scenario, STRATEGY_CHOICES[label]),
                         )
                     )
     return on_backend(out, options.backend)
+
+
+def definition(scenario: Scenario, choice: StrategyChoice) -> str:
+    """A fingerprint of a trial's scenario and strategy (and the constants every trial uses),
+    so that rows stored before a scenario changed are not reused."""
+    text = repr((scenario, choice, PLACEMENT_JITTER_M, RAMP_S, ACTIVE_OBJECT, SETTLE_S, STILL_S))
+    return hashlib.sha1(text.encode()).hexdigest()[:12]
 
 
 # ------------------------------------------------------------------------------ programs
@@ -404,6 +478,51 @@ def _reach_program(
     return result.outcome
 
 
+def still_program(layout: Layout, module: int, period_s: float = 0.1) -> Program:
+    """Nothing happens: the active module held level for :data:`STILL_S` (the others are
+    level too, by the strategy ``none``)."""
+    level = dict.fromkeys(layout.actuators_of(module), 0.0)
+    for _ in range(max(1, round(STILL_S / period_s)) + 1):
+        yield ActuatorRequest("hold", level)
+    return "still"
+
+
+def _tour_program(
+    layout: Layout,
+    task: ActiveTask,
+    spec: ObjectSpec,
+    start: tuple[float, float],
+    seed: int,
+    stroke: tuple[float, float],
+    timeout_s: float,
+) -> Program:
+    """Reach the waypoints one after the other; each leg is a fresh reach program that takes
+    over the last observation (no idle step between legs). Ends at the first leg that fails."""
+    cx, cy = layout.module_center(task.module)
+    config = ReachConfig(gains=gains_for(ACTIVE_OBJECT), timeout_s=timeout_s)
+    obs: Observation | None = None
+    here = start
+    for k, (ox, oy) in enumerate(task.waypoints):
+        target = (cx + ox, cy + oy)
+        leg = ReachProgram(
+            layout, ReachTask(spec, here, target), config, stroke_m=stroke, seed=seed + 1000 * k
+        ).run()
+        request = next(leg)
+        while True:
+            if obs is None:
+                obs = yield request
+            try:
+                request = leg.send(obs)
+            except StopIteration as stop:
+                result = stop.value
+                break
+            obs = None
+        if result.outcome != "reached":
+            return str(result.outcome)
+        here = target
+    return "reached"
+
+
 def _jittered(xy: tuple[float, float], rng: np.random.Generator) -> tuple[float, float]:
     radius = PLACEMENT_JITTER_M * math.sqrt(rng.uniform())
     angle = rng.uniform(0.0, 2 * math.pi)
@@ -461,7 +580,13 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
         "scenario": scenario.key,
         "grid": scenario.grid,
         "active": [
-            {"kind": t.kind, "module": t.module, "offset": list(t.offset), "dst": t.dst}
+            {
+                "kind": t.kind,
+                "module": t.module,
+                "offset": list(t.offset),
+                "dst": t.dst,
+                **({"waypoints": [list(w) for w in t.waypoints]} if t.waypoints else {}),
+            }
             for t in scenario.active
         ],
         "active_object": active_spec.to_dict(),
@@ -472,7 +597,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
             **strategy.describe(),
             "protect": "passive object modules" if protect else "every neighbour of an active",
         },
-        "max_sim_s": MAX_SIM_S,
+        "max_sim_s": scenario.max_sim_s,
     }
     tracks: list[list[tuple[float, float]]] = [[] for _ in passives]
     times: list[float] = []
@@ -491,9 +616,18 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
                 programs.append(
                     slope_program(layout, task, task.schedule(), platform.control_period_s)
                 )
+            elif task.kind == "still":
+                programs.append(still_program(layout, task.module, platform.control_period_s))
+            elif task.kind == "tour":
+                programs.append(
+                    _tour_program(layout, task, spec, start, trial.seed, stroke, scenario.max_sim_s)
+                )
             else:
                 programs.append(_reach_program(layout, task, spec, start, trial.seed, stroke))
         obs = platform.reset(Scene(tuple(placed), seed=trial.seed))
+        level = commands_from_mapping(layout, {})
+        for _ in range(int(round(SETTLE_S / platform.control_period_s))):
+            obs = platform.apply(level)  # objects come to rest before p(0) is taken
         for program in programs:
             next(program)
         last_active = [{t.module} for t in scenario.active]
@@ -507,7 +641,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
                 tracks[k].append((float(truth[spec.name][0]), float(truth[spec.name][1])))
 
         record()
-        for _ in range(int(round(MAX_SIM_S / platform.control_period_s))):
+        for _ in range(int(round(scenario.max_sim_s / platform.control_period_s))):
             heights: dict[int, float] = {}
             active: set[int] = set()
             for i, program in enumerate(programs):
@@ -529,7 +663,8 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
                 layout,
                 active,
                 heights,
-                passive=protect,
+                # an active object pushed into a protected module makes it active
+                passive=None if protect is None else [m for m in protect if m not in active],
                 stroke_m=stroke,
                 occupied=scenario.passive_modules,
             )
@@ -783,15 +918,16 @@ def comparison(summary: Sequence[Mapping[str, Any]]) -> str:
     by_key = {(s["scenario"], s["object"], s["strategy"]): s for s in summary}
     lines = []
     for obj in PASSIVE_OBJECTS:
-        adj = by_key.get(("target_adjacent", obj, "none"))
-        diag = by_key.get(("target_diagonal", obj, "none"))
-        if adj and diag and adj["rmse"] is not None and diag["rmse"] is not None:
-            holds = adj["rmse"] > diag["rmse"]
-            lines.append(
-                f"{obj}: adjacent > diagonal without compensation "
-                f"({fmt(adj['rmse'], 4)} vs {fmt(diag['rmse'], 4)} m): "
-                + ("holds" if holds else "does NOT hold")
-            )
+        for suffix in ("", "_far"):
+            adj = by_key.get((f"target_adjacent{suffix}", obj, "none"))
+            diag = by_key.get((f"target_diagonal{suffix}", obj, "none"))
+            if adj and diag and adj["rmse"] is not None and diag["rmse"] is not None:
+                holds = adj["rmse"] > diag["rmse"]
+                lines.append(
+                    f"{obj}, target{suffix}: adjacent > diagonal without compensation "
+                    f"({fmt(adj['rmse'], 4)} vs {fmt(diag['rmse'], 4)} m): "
+                    + ("holds" if holds else "does NOT hold")
+                )
         for s in summary:
             if s["object"] != obj or s["strategy"] == "none" or s["delta_rmse_pct"] is None:
                 continue
@@ -809,6 +945,16 @@ def comparison(summary: Sequence[Mapping[str, Any]]) -> str:
                 f"{obj}, {s['scenario']}: {s['strategy']} {verdict} RMSE_xy "
                 f"(ΔRMSE {fmt(delta, 0)}%)"
             )
+        for scenario in PAPER_SCENARIOS:
+            level = by_key.get((scenario, obj, "level"))
+            for label in SCENARIOS[scenario].paper:
+                paper = by_key.get((scenario, obj, label))
+                if level is None or paper is None:
+                    continue
+                lines.append(
+                    f"{obj}, {scenario}: level {_as_good(level, paper)} {label} "
+                    f"(RMSE_xy {_rmse_text(level)} vs {_rmse_text(paper)})"
+                )
         for key in ("passing_opposite", "passing_opposite_h0.15"):
             opp = by_key.get((key, obj, "none"))
             if opp:
@@ -817,6 +963,26 @@ def comparison(summary: Sequence[Mapping[str, Any]]) -> str:
                     f"{opp['lost']} repeats, the platform in {opp['off_platform']} (paper: lost)"
                 )
     return "\n".join(lines)
+
+
+def _rmse_text(entry: Mapping[str, Any]) -> str:
+    return "lost" if entry["rmse"] is None else f"{fmt(entry['rmse'], 4)} m"
+
+
+def _lost_count(entry: Mapping[str, Any]) -> int:
+    return int(str(entry["lost"]).split("/")[0])
+
+
+def _as_good(level: Mapping[str, Any], paper: Mapping[str, Any]) -> str:
+    """Whether ``level`` is at least as good as a paper strategy: it keeps the object
+    whenever the paper's does, and its RMSE_xy is not larger by more than 0.1 mm."""
+    if _lost_count(level) > _lost_count(paper):
+        return "is WORSE than"
+    if level["rmse"] is None:
+        return "is as bad as" if paper["rmse"] is None else "is WORSE than"
+    if paper["rmse"] is None or level["rmse"] <= paper["rmse"] + MEASURABLE_RMSE_M:
+        return "is at least as good as"
+    return "is WORSE than"
 
 
 # ------------------------------------------------------------------------------ figures
@@ -1006,6 +1172,11 @@ def run(options: ExperimentOptions) -> ExperimentReport:
         text.append(table)
         for name, keys, title in (
             ("target", ("target_adjacent", "target_diagonal"), "Target reaching"),
+            (
+                "target-far",
+                ("target_adjacent_far", "target_diagonal_far"),
+                "Target reaching, far tour (waypoints 0.18 m from the centre)",
+            ),
             ("passing", ("passing_perpendicular", "passing_opposite"), "Object passing"),
             (
                 "passing-strong",

@@ -86,10 +86,23 @@ def cases(options: ExperimentOptions) -> list[tuple[str, dict[str, Any]]]:
 
 def trials(options: ExperimentOptions) -> list[Trial]:
     return [
-        Trial(f"{backend}-{case}", {**params, "case": case, "backend": backend}, 0)
+        Trial(
+            f"{backend}-{case}",
+            {**params, "case": case, "backend": backend},
+            0,
+            _definition(params),
+        )
         for case, params in cases(options)
         for backend in BACKENDS
     ]
+
+
+def _definition(params: Mapping[str, Any]) -> str:
+    """Interference cases change with their scenario (stored rows of an older one rerun)."""
+    if params["suite"] != "interference":
+        return ""
+    scenario = interference.SCENARIOS[params["scenario"]]
+    return interference.definition(scenario, interference.STRATEGY_CHOICES["none"])
 
 
 def _run_passing(trial: Trial, runs_dir: Path) -> dict[str, Any]:
