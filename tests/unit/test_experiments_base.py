@@ -42,6 +42,20 @@ def test_rows_are_cached_and_a_cut_off_sweep_resumes(tmp_path: Path) -> None:
     assert stored == {"trial": "t3", "seed": 3, "x": 3, "x2": 9}
 
 
+def test_a_row_stored_under_another_definition_or_seed_runs_again(tmp_path: Path) -> None:
+    CALLS.clear()
+    run_trials([Trial("t", {"x": 2}, 0, "scenario-v1")], _square, tmp_path, show_progress=False)
+    run_trials([Trial("t", {"x": 2}, 0, "scenario-v1")], _square, tmp_path, show_progress=False)
+    assert CALLS == ["t"]  # same definition: the stored row is used
+    run_trials([Trial("t", {"x": 2}, 0, "scenario-v2")], _square, tmp_path, show_progress=False)
+    assert CALLS == ["t", "t"]  # the scenario changed: the stale row is replaced
+    assert json.loads((tmp_path / "rows" / "t.json").read_text())["definition"] == "scenario-v2"
+    run_trials([Trial("t", {"x": 2}, 1, "scenario-v2")], _square, tmp_path, show_progress=False)
+    assert CALLS == ["t", "t", "t"]  # another seed
+    run_trials([Trial("t", {"x": 2}, 1, "scenario-v2")], _square, tmp_path, show_progress=False)
+    assert CALLS == ["t", "t", "t"]
+
+
 def test_duplicate_trial_keys_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ExperimentError, match="unique"):
         run_trials([Trial("a", {}), Trial("a", {})], _square, tmp_path, show_progress=False)

@@ -328,6 +328,30 @@ def _scenarios() -> dict[str, Scenario]:
             objects=("sphere",),
         )
     )
+    away = tuple(-v for v in _toward(three, 7, 4))
+    out.append(
+        Scenario(
+            "3x3_M1+M7_same_way",
+            "3x3",
+            (
+                ActiveTask("reach", 1, _toward(three, 1, 4)),
+                ActiveTask("reach", 7, (away[0], away[1])),
+            ),
+            (4,),
+            ("none", "level"),
+            objects=("sphere",),
+        )
+    )
+    out.append(
+        Scenario(
+            "3x3_from_M1+M3",
+            "3x3",
+            tuple(ActiveTask("reach", m, _toward(three, m, 4)) for m in (1, 3)),
+            (4,),
+            ("none", "level"),
+            objects=("sphere",),
+        )
+    )
     out.append(
         Scenario(
             "attenuation_reach_1x4",
@@ -1102,7 +1126,7 @@ def _grid3_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path | Non
 
     keys = [k for k in SCENARIOS if any(r["scenario"] == k for r in rows)]
     labels = sorted({r["strategy"] for r in rows}, key=_strategy_order)
-    fig, axes = figure_grid(1, 1, (7.0, 3.2))
+    fig, axes = figure_grid(1, 1, (8.0, 3.2))
     ax = axes[0][0]
     width = 0.8 / len(labels)
     for k, label in enumerate(labels):
@@ -1116,7 +1140,14 @@ def _grid3_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path | Non
                 color=_COLOURS.get(label, "grey"),
                 label=label if i == 0 else None,
             )
-    ax.set_xticks(range(len(keys)), [k.replace("3x3_from_", "active ") for k in keys])
+    ax.set_xticks(
+        range(len(keys)),
+        [
+            k.replace("3x3_from_", "active ").replace("3x3_", "active ").replace("_", " ")
+            for k in keys
+        ],
+        fontsize=7,
+    )
     ax.set_yscale("log")
     ax.set_ylabel("RMSE$_{xy}$ of the sphere on M4 (m)")
     ax.set_title("3x3: passive sphere on the centre module", fontsize=10)
