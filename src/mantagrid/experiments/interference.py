@@ -1143,7 +1143,7 @@ def _grid3_figure(beyond: Sequence[Mapping[str, Any]], path: Path) -> Path | Non
     ax.set_xticks(
         range(len(keys)),
         [
-            k.replace("3x3_from_", "active ").replace("3x3_", "active ").replace("_", " ")
+            k.replace("3x3_from_", "active ").replace("3x3_", "active ").replace("_", "\n", 1)
             for k in keys
         ],
         fontsize=7,
