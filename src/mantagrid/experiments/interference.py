@@ -28,6 +28,11 @@ Scenarios on 2x2 (the paper's Fig. "spatial configurations"):
   settle 3 s); passive on M2.
 * ``passing_perpendicular_h0.10`` and ``passing_opposite_h0.15``: open-loop slopes as in (c)
   and (d) at 0.10 and 0.15 m, where our fabric starts to show the interference.
+* ``target_adjacent_far`` / ``target_diagonal_far``: the tour at 0.18 m from the centre.
+* ``still_adjacent`` / ``still_diagonal``: nothing moves for ``STILL_S`` (the noise floor).
+
+Every trial holds the platform level for ``SETTLE_S`` after placing the objects; the
+measurement and the active programs start after it.
 
 Strategies per scenario: ``none``, the paper's (``stabilise`` for target reaching, ``mirror``
 perpendicular, ``full-mirror`` and ``half-mirror`` opposite; applied to the passive
@@ -38,14 +43,16 @@ the sphere and the puck.
 Beyond 2x2 (without ``--quick``, or with ``--grid 3x3`` / ``--grid 1x4``; one seed):
 
 * ``3x3``: a passive sphere on the centre module M4 while each edge neighbour (M1, M3, M5,
-  M7) reaches 0.1 m towards M4, and M1 and M7 at once; ``none`` and ``level``.
+  M7) reaches 0.1 m towards M4; two at once: M1 and M7 towards M4, M1 and M7 the same way
+  (tilting M4, which then has no free actuator), M1 and M3 towards M4; ``none`` and
+  ``level``.
 * ``1x4``: attenuation with distance: target reaching on M0 (0.1 m towards M1), and a 0.10 m
   slope out of M0 (away from M1), with passive spheres on M1, M2 and M3 (1, 2, 3 modules
   away); ``none``, ``level``, ``level`` with ``rings=2`` and with ``rings=2, contain``.
 
 Metrics of a passive object, from its true (simulated) position ``p(t)`` at every control
-step of the manipulation (from its start to the end of the active program, at most
-``MAX_SIM_S``), with ``d(t) = |p(t) - p(0)|`` in the plane:
+step of the manipulation (from its start to the end of the active program, at most the
+scenario's ``max_sim_s``), with ``d(t) = |p(t) - p(0)|`` in the plane:
 
 * ``rmse``: ``sqrt(mean d(t)^2)`` (the paper's RMSE_xy, "average displacement over the
   manipulation duration");
