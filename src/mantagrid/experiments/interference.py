@@ -220,63 +220,40 @@ def _toward(layout: Layout, src: int, dst: int) -> tuple[float, float]:
     return (REACH_OFFSET_M * (dx - sx) / norm, REACH_OFFSET_M * (dy - sy) / norm)
 
 
+def _target_pair(suffix: str, task: ActiveTask) -> tuple[Scenario, Scenario]:
+    """Target reaching on 2x2 M0 with the passive object on the edge-adjacent M2 (the
+    paper's (a), with its ``stabilise``) and on the diagonal M3 (b)."""
+    adjacent = Scenario(
+        f"target_adjacent{suffix}",
+        "2x2",
+        (task,),
+        (2,),
+        ("none", "stabilise", "level"),
+        ("stabilise",),
+        paper_row="target_adjacent",
+        max_sim_s=TOUR_MAX_SIM_S,
+    )
+    diagonal = Scenario(
+        f"target_diagonal{suffix}",
+        "2x2",
+        (task,),
+        (3,),
+        ("none", "level"),
+        paper_row="target_diagonal",
+        max_sim_s=TOUR_MAX_SIM_S,
+    )
+    return adjacent, diagonal
+
+
 def _scenarios() -> dict[str, Scenario]:
     tour_m0 = ActiveTask("tour", 0, waypoints=TARGET_TOUR)
     far_m0 = ActiveTask("tour", 0, waypoints=_tour(FAR_TOUR_OFFSET_M))
     three = Layout(3, 3)
     out = [
-        Scenario(
-            "target_adjacent",
-            "2x2",
-            (tour_m0,),
-            (2,),
-            ("none", "stabilise", "level"),
-            ("stabilise",),
-            paper_row="target_adjacent",
-            max_sim_s=TOUR_MAX_SIM_S,
-        ),
-        Scenario(
-            "target_diagonal",
-            "2x2",
-            (tour_m0,),
-            (3,),
-            ("none", "level"),
-            paper_row="target_diagonal",
-            max_sim_s=TOUR_MAX_SIM_S,
-        ),
-        Scenario(
-            "still_adjacent",
-            "2x2",
-            (ActiveTask("still", 0),),
-            (2,),
-            ("none",),
-        ),
-        Scenario(
-            "still_diagonal",
-            "2x2",
-            (ActiveTask("still", 0),),
-            (3,),
-            ("none",),
-        ),
-        Scenario(
-            "target_adjacent_far",
-            "2x2",
-            (far_m0,),
-            (2,),
-            ("none", "stabilise", "level"),
-            ("stabilise",),
-            paper_row="target_adjacent",
-            max_sim_s=TOUR_MAX_SIM_S,
-        ),
-        Scenario(
-            "target_diagonal_far",
-            "2x2",
-            (far_m0,),
-            (3,),
-            ("none", "level"),
-            paper_row="target_diagonal",
-            max_sim_s=TOUR_MAX_SIM_S,
-        ),
+        *_target_pair("", tour_m0),
+        Scenario("still_adjacent", "2x2", (ActiveTask("still", 0),), (2,), ("none",)),
+        Scenario("still_diagonal", "2x2", (ActiveTask("still", 0),), (3,), ("none",)),
+        *_target_pair("_far", far_m0),
         Scenario(
             "passing_perpendicular",
             "2x2",
