@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -150,3 +151,17 @@ class VideoWriter:
 
 
 __all__ = ["DEFAULT_FPS", "VideoWriter", "pad_to_even"]
+
+
+class FrameRecorder:
+    """A loop recorder that renders one frame per control step into a :class:`VideoWriter`."""
+
+    def __init__(self, writer: VideoWriter, render: Callable[[], Any]) -> None:
+        self.writer = writer
+        self.render = render
+
+    def record_step(self, step: object) -> None:
+        self.writer.append(self.render())
+
+    def record_event(self, event: object, source: str | None) -> None:
+        return None

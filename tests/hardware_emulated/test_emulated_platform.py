@@ -72,6 +72,7 @@ from mantagrid.platform.hardware.platform_config import (
 from mantagrid.platform.hardware.serial_protocol import parse_request
 from mantagrid.platform.mock import MockConfig
 from mantagrid.platform.registry import backend_names, create_platform
+from mantagrid.recording import StepRecord
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
 
 pytestmark = [
@@ -360,12 +361,25 @@ def test_the_inverse_calibration_round_trips() -> None:
     assert calibration.quaternion(to_mocap_quaternion(calibration, q)) == pytest.approx(q)
 
 
+class ObservationHook:
+    """A loop recorder that hands every step's observation to a function."""
+
+    def __init__(self, fn: Callable[[Observation], None]) -> None:
+        self.fn = fn
+
+    def record_step(self, step: StepRecord) -> None:
+        self.fn(step.observation)
+
+    def record_event(self, event: object, source: str | None) -> None:
+        return None
+
+
 # ---------------------------------------------------------------------- the acceptance run
 def test_a_reach_task_over_emulated_boards_and_natnet(rig: Rig) -> None:
     scene_events: list[str] = []
     observations: list[Observation] = []
 
-    def on_step(obs: Observation, request: object, events: object) -> None:
+    def on_step(obs: Observation) -> None:
         observations.append(obs)
         scene_events.extend(e.kind for e in obs.events)
 
@@ -376,7 +390,7 @@ def test_a_reach_task_over_emulated_boards_and_natnet(rig: Rig) -> None:
             platform,
             ReachTask(SPHERE, M0, TARGET_IN_M1),
             ReachConfig(mode="timed"),
-            on_step=on_step,
+            recorders=[ObservationHook(on_step)],
         )
         wall = time.monotonic() - started
         stats = platform.stats.summary()
@@ -545,7 +559,7 @@ def test_mocap_stopping_mid_run_ends_the_reach_as_stale_tracking(rig: Rig) -> No
     seen: list[str] = []
     steps = [0]
 
-    def on_step(obs: Observation, request: object, events: object) -> None:
+    def on_step(obs: Observation) -> None:
         seen.extend(e.kind for e in obs.events)
         steps[0] += 1
         if steps[0] == 5:
@@ -557,7 +571,7 @@ def test_mocap_stopping_mid_run_ends_the_reach_as_stale_tracking(rig: Rig) -> No
             platform,
             ReachTask(SPHERE, M0, TARGET_IN_M1),
             ReachConfig(mode="timed", stale_wait_s=1.0),
-            on_step=on_step,
+            recorders=[ObservationHook(on_step)],
         )
     assert result.outcome == "stale_tracking" and not result.success
     assert "mocap_stale" in seen

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from mantagrid.layout import Layout
-from mantagrid.logs import object_track, read_events, read_metadata, read_trajectory
 from mantagrid.objects import get_object
 from mantagrid.platform.mock import MockConfig, MockPlatform
+from mantagrid.recording import object_track, read_events, read_metadata, read_trajectory
 from mantagrid.runtime.reach import ReachConfig, ReachTask
 from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
 

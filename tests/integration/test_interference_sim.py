@@ -23,8 +23,8 @@ from typing import Any
 import pytest
 import yaml
 
-from mantagrid.experiments.base import Trial
 from mantagrid.experiments.interference import run_trial
+from mantagrid.experiments.trials import Trial
 
 pytestmark = pytest.mark.sim
 

@@ -10,16 +10,12 @@ import numpy as np
 import pytest
 
 from mantagrid.errors import ExperimentError
-from mantagrid.experiments import experiment_module
-from mantagrid.experiments.base import (
-    Trial,
-    markdown_table,
-    mean,
-    paper_reference,
-    run_trials,
-    write_table,
-)
+from mantagrid.experiments import get_experiment
 from mantagrid.experiments.passing import positional_deviation, resample
+from mantagrid.experiments.reference import paper_reference
+from mantagrid.experiments.runner import run_trials
+from mantagrid.experiments.tables import markdown_table, mean, write_table
+from mantagrid.experiments.trials import Trial
 
 CALLS: list[str] = []
 
@@ -103,4 +99,4 @@ def test_positional_deviation_of_parallel_paths() -> None:
 
 def test_unknown_experiment() -> None:
     with pytest.raises(ExperimentError, match="available"):
-        experiment_module("nope")
+        get_experiment("nope")

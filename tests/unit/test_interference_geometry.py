@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from mantagrid.control.compensation import module_plane
 from mantagrid.control.position import tilt_commands
-from mantagrid.experiments.interference import SCENARIOS, TARGET_TOUR
+from mantagrid.experiments.interference.scenarios import SCENARIOS, TARGET_TOUR
 from mantagrid.layout import Layout
 
 LAYOUT = Layout(2, 2)

@@ -11,6 +11,7 @@ from mantagrid.errors import ConfigError
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object, with_name
 from mantagrid.platform.mock import MockConfig, MockPlatform
+from mantagrid.recording import MemoryRecorder
 from mantagrid.runtime.parallel import ObjectTask, StepClock, run_parallel
 from mantagrid.runtime.reach import ReachConfig
 from mantagrid.runtime.task_file import load_tasks, parse_tasks
@@ -47,16 +48,18 @@ def test_every_step_has_one_writer_per_actuator() -> None:
         ObjectTask(with_name(sphere, "a"), LAYOUT.module_center(0), LAYOUT.module_center(2)),
         ObjectTask(with_name(sphere, "b"), LAYOUT.module_center(3), LAYOUT.module_center(5)),
     ]
+    memory = MemoryRecorder()
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        run_parallel(platform, tasks, ReachConfig(timeout_s=20), recorders=[memory])
     contested: list[int] = []
-
-    def on_step(obs, requests, records):  # type: ignore[no-untyped-def]
+    for step in memory.steps:
+        records = step.arbitrations
         assert len({r.actuator for r in records}) == len(records)  # one record per actuator
         contested.extend(r.actuator for r in records)
         for record in records:
             assert record.winner not in record.losers
-
-    with MockPlatform(LAYOUT, DRAGGY) as platform:
-        run_parallel(platform, tasks, ReachConfig(timeout_s=20), on_step=on_step)
+            # the command sent is the winner's height
+            assert step.commanded[record.actuator] == pytest.approx(record.height)
     assert contested  # rows 0 and 1 share actuators A4..A7: there were contests
 
 

@@ -10,6 +10,7 @@ from mantagrid.objects import get_object
 from mantagrid.planning import ManhattanRouter
 from mantagrid.platform.mock import MockConfig, MockPlatform
 from mantagrid.platform.tracking import TrackerConfig
+from mantagrid.recording import MemoryRecorder
 from mantagrid.runtime.reach import ReachConfig, ReachProgram, ReachTask, run_reach
 
 LAYOUT = Layout(2, 2)
@@ -19,11 +20,10 @@ TASK = ReachTask(get_object("sphere"), LAYOUT.module_center(0), (0.3, -0.2))
 
 
 def test_timed_reach_routes_passes_and_positions() -> None:
-    events = []
+    memory = MemoryRecorder()
     with MockPlatform(LAYOUT, DRAGGY) as platform:
-        result = run_reach(
-            platform, TASK, ReachConfig(mode="timed"), on_step=lambda o, r, e: events.extend(e)
-        )
+        result = run_reach(platform, TASK, ReachConfig(mode="timed"), recorders=[memory])
+    events = [event for _, event in memory.events]
     assert result.success and result.outcome == "reached"
     assert result.modules_visited == [0, 1, 3]
     assert result.transfers == 2 and result.retries == 0
@@ -57,17 +57,15 @@ def test_timeout_is_an_outcome() -> None:
 
 def test_stale_tracking_holds_level_then_fails() -> None:
     config = MockConfig(drag_per_s=4.0, tracker=TrackerConfig(dropout_probability=1.0))
-    requests = []
+    memory = MemoryRecorder()
     with MockPlatform(LAYOUT, config) as platform:
-        result = run_reach(
-            platform,
-            TASK,
-            ReachConfig(stale_wait_s=0.5),
-            on_step=lambda o, r, e: requests.append(r),
-        )
+        result = run_reach(platform, TASK, ReachConfig(stale_wait_s=0.5), recorders=[memory])
     assert result.outcome == "stale_tracking"
+    requests = [r for step in memory.steps for r in step.requests.values()]
+    assert requests  # the program waited for several steps
     # while waiting, the program asked for nothing but the level surface
-    assert all(r.role in ("hold", "done") and not r.heights for r in requests)
+    assert all(r.phase == "hold" and not r.heights for r in requests)
+    assert all(not step.commanded.any() for step in memory.steps)
 
 
 @pytest.mark.parametrize(

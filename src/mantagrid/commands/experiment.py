@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -35,19 +35,13 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
         from mantagrid.errors import ConfigError
-        from mantagrid.experiments import experiment_module
-        from mantagrid.experiments.base import ExperimentOptions
-        from mantagrid.layout import parse_grid
+        from mantagrid.experiments.options import BACKENDS
 
-        module = experiment_module(name)
-        if grid is not None:
-            parse_grid(grid)
-        if backend not in ("fabric", "sim", "surface"):
+        if backend not in BACKENDS:
             raise ConfigError(f"experiments run on the fabric or surface backend, not {backend!r}")
-        if mode is not None and mode not in ("timed", "closed-loop"):
-            raise ConfigError(f"unknown passing mode {mode!r}; use timed or closed-loop")
         folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
-        options = ExperimentOptions(
+        run_and_print(
+            name,
             quick=quick,
             grid=grid,
             out_dir=folder,
@@ -56,11 +50,21 @@ def register(app: typer.Typer) -> None:
             mode=mode,
             backend=backend,
         )
-        report = module.run(options)
-        typer.echo(report.table_markdown)
-        if report.comparison:
-            typer.echo("")
-            typer.echo(report.comparison)
+
+
+def run_and_print(name: str, **options: Any) -> None:
+    """Run the experiment ``name`` with ``options`` (validated) and print its report."""
+    from mantagrid.configuration import validate
+    from mantagrid.experiments import get_experiment
+    from mantagrid.experiments.options import ExperimentOptions
+    from mantagrid.experiments.runner import run_experiment
+
+    experiment = get_experiment(name)
+    report = run_experiment(experiment, validate(ExperimentOptions, options, "experiment options"))
+    typer.echo(report.table_markdown)
+    if report.comparison:
         typer.echo("")
-        for path in report.files:
-            typer.echo(f"wrote {path}")
+        typer.echo(report.comparison)
+    typer.echo("")
+    for path in report.files:
+        typer.echo(f"wrote {path}")

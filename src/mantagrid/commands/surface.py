@@ -94,21 +94,11 @@ def validate(
     no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
 ) -> None:
     """Run the same scenarios on the fabric and the surface backends and compare them."""
-    from mantagrid.experiments import experiment_module
-    from mantagrid.experiments.base import ExperimentOptions
+    from mantagrid.commands.experiment import run_and_print
 
     name = "surface-validation"
     folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
-    report = experiment_module(name).run(
-        ExperimentOptions(quick=quick, out_dir=folder, jobs=jobs, show_progress=not no_progress)
-    )
-    typer.echo(report.table_markdown)
-    if report.comparison:
-        typer.echo("")
-        typer.echo(report.comparison)
-    typer.echo("")
-    for path in report.files:
-        typer.echo(f"wrote {path}")
+    run_and_print(name, quick=quick, out_dir=folder, jobs=jobs, show_progress=not no_progress)
 
 
 def register(app: typer.Typer) -> None:

@@ -43,12 +43,16 @@ TieBreak = Literal["first", "module"]
 
 @dataclass(frozen=True)
 class ActuatorRequest:
-    """What one writer (an object's controller) wants for some actuators in one step."""
+    """What one writer (a program, a controller, a compensation) wants for some actuators in
+    one control step: the heights (metres from rest), the priority class ``role``, the
+    module it acts on, and what the writer is doing (``phase``: ``centre``, ``pass``,
+    ``catch``, ``settle``, ``position``, ``hold``, ...), for logs and progress."""
 
     writer: str
     role: Role
     module: int
     heights: Mapping[int, float]
+    phase: str = ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.writer, str) or not self.writer:

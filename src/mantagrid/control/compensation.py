@@ -12,7 +12,7 @@ Inputs of every strategy (:meth:`Compensation.compensate`):
 
 * ``active``: the active modules; ``commands``: what their controllers command this step
   (actuator → metres from rest). An actuator of an active module missing from ``commands`` is
-  taken as level (0), like :func:`mantagrid.runtime.reach.requests_to_commands` does.
+  taken as level (0), as the episode loop (:mod:`mantagrid.runtime.loop`) does.
 * ``passive``: the passive modules to protect. Default: every module that shares an actuator
   with an active module (the first *ring*). The paper compensates only the module carrying the
   stationary object; pass it here to do the same.

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import TracebackType
 from typing import Any
 
@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from mantagrid.errors import PlatformError, SceneError
+from mantagrid.events import Event
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
 
@@ -130,19 +131,6 @@ class TrackedPose:
 
 
 @dataclass(frozen=True)
-class PlatformEvent:
-    """Something the backend detected: a clamp, an object lost, a tracking dropout, ..."""
-
-    time_s: float
-    kind: str
-    message: str
-    data: Mapping[str, Any] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"time_s": self.time_s, "kind": self.kind, "message": self.message, **self.data}
-
-
-@dataclass(frozen=True)
 class Observation:
     """What a controller knows at the end of a control period."""
 
@@ -152,7 +140,7 @@ class Observation:
     """Measured heights relative to the rest height, one per actuator (metres)."""
     applied_commands: FloatArray
     """Commands in force after clamping, one per actuator (metres)."""
-    events: tuple[PlatformEvent, ...] = ()
+    events: tuple[Event, ...] = ()
     """Events detected during the period that ended with this observation."""
 
     def pose(self, name: str) -> TrackedPose:
@@ -162,6 +150,10 @@ class Observation:
             raise PlatformError(
                 f"no tracked object {name!r}; tracked: {', '.join(self.objects) or 'none'}"
             ) from None
+
+
+PlatformEvent = Event
+"""The name the backends use for :class:`mantagrid.events.Event`."""
 
 
 class Platform(ABC):
@@ -214,7 +206,7 @@ class Platform(ABC):
         observation = self._apply(applied)
         clamped = np.flatnonzero(applied != requested)
         if clamped.size:
-            event = PlatformEvent(
+            event = Event(
                 time_s=observation.time_s,
                 kind="command_clamped",
                 message=f"{clamped.size} command(s) clamped to the stroke "

@@ -24,28 +24,27 @@ at a barrier, at most ``max_replans`` times.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Generator, Mapping, Sequence
+from collections.abc import Generator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-import numpy as np
-
-from mantagrid.control.arbiter import ActuatorRequest as WriteRequest
-from mantagrid.control.arbiter import ArbitrationRecord, Role, arbitrate
+from mantagrid.control.arbiter import ActuatorRequest
+from mantagrid.control.compensation import Compensation
 from mantagrid.control.position import PositionController
 from mantagrid.errors import ConfigError, PlanningError
+from mantagrid.events import Event
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
 from mantagrid.planning import Plan, PlanTask, SeparationPolicy, plan
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
+from mantagrid.recording.recorder import Recorder, StepRecord
+from mantagrid.runtime.loop import run_episode
 from mantagrid.runtime.reach import (
-    ActuatorRequest,
     Outcome,
     ReachConfig,
     ReachProgram,
     ReachResult,
     ReachTask,
-    TaskEvent,
     _Finished,
 )
 
@@ -166,13 +165,13 @@ class FollowerProgram(ReachProgram):
 
 @dataclass
 class MultiResult:
-    """Every object's result, the plans used and the arbitration log."""
+    """Every object's result, the plans used and the arbitration count."""
 
     results: dict[str, ReachResult]
     plans: list[Plan]
     arbitrations: int
     time_s: float
-    events: list[TaskEvent] = field(default_factory=list)
+    events: list[Event] = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -186,16 +185,235 @@ class MultiResult:
         return [r.to_dict() for r in self.results.values()]
 
 
-StepHook = Callable[[Observation, Mapping[str, ActuatorRequest], list[ArbitrationRecord]], None]
+Carried = tuple[int, int, list[int]]
+"""Transfers, retries and modules visited by an object's earlier (replaced) programs."""
+
+
+class ParallelSupervisor:
+    """The plan, the step barrier and the replans of a multi-object run (a loop
+    :class:`~mantagrid.runtime.loop.Supervisor`)."""
+
+    def __init__(
+        self,
+        platform: Platform,
+        tasks: Sequence[ObjectTask],
+        config: ReachConfig,
+        policy: SeparationPolicy | str,
+        seed: int,
+        max_replans: int,
+    ) -> None:
+        self.layout = platform.layout
+        self.platform = platform
+        self.tasks = list(tasks)
+        self.by_name = {t.name: t for t in tasks}
+        self.names = [t.name for t in tasks]
+        self.config = config
+        self.policy = policy
+        self.seed = seed
+        self.max_replans = max_replans
+        self.results: dict[str, ReachResult] = {}
+        self.carried: dict[str, Carried] = {}
+        self.plans: list[Plan] = []
+        self.events: list[Event] = []
+        self.programs: dict[str, FollowerProgram] = {}
+        self.clock = StepClock()
+        self.replans = 0
+        self.replan_wanted = False
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _carry(self, name: str, program: FollowerProgram) -> None:
+        base = self.carried.get(name, (0, 0, []))
+        self.carried[name] = (
+            base[0] + program.transfers,
+            base[1] + program.retries,
+            base[2] + program.visited,
+        )
+
+    def finished(self, name: str, result: Any) -> None:
+        program = self.programs.pop(name)
+        if program.deviated:
+            self.replan_wanted = True
+            self._carry(name, program)
+        else:
+            self.results[name] = _merge(result, self.carried.get(name))
+            if not result.success:
+                self.replan_wanted = True
+
+    def between(
+        self, observation: Observation, running: Mapping[str, Any]
+    ) -> Mapping[str, FollowerProgram] | None:
+        """The barrier: when every running follower finished the plan step, the next step
+        starts, or, if an object failed or deviated, everything is replanned."""
+        if not running or any(p.done_step < self.clock.step for p in self.programs.values()):
+            return None
+        if self.replan_wanted and self.replans < self.max_replans:
+            self.replans += 1
+            self.replan_wanted = False
+            for name, program in self.programs.items():
+                self._carry(name, program)
+            try:
+                return self.start(observation, replan=True)
+            except PlanningError as err:
+                self.events.append(
+                    Event(observation.time_s, "plan_failed", f"cannot replan: {err}")
+                )
+                for name in self.names:
+                    if name not in self.results and not self.by_name[name].parked:
+                        self.results[name] = _unfinished(
+                            name, self.by_name[name], observation, self.carried, "plan_failed"
+                        )
+                self.programs = {}
+                return {}
+        self.clock.step += 1
+        return None
+
+    def resting(self, requests: Mapping[str, ActuatorRequest]) -> set[str]:
+        """Objects at rest: holding (with a request), finished, or parked."""
+        resting = {n for n, r in requests.items() if r.heights and r.role == "hold"}
+        resting |= {n for n in self.results if n not in requests}
+        return resting | {n for n, t in self.by_name.items() if t.parked}
+
+    # ------------------------------------------------------------------ planning
+    def _module(self, observation: Observation, name: str) -> int | None:
+        pose = observation.objects[name]
+        return self.layout.module_at(*pose.xy) if pose.valid else None
+
+    def _drop_colocated(
+        self, observation: Observation, modules: Mapping[str, int | None]
+    ) -> set[str]:
+        """Objects pushed into a module another object holds: no plan can start from
+        there, so each is given up (``displaced``) and the others go on."""
+        skip: set[str] = set()
+        entries = [
+            (t.name, modules[t.name], t.parked or t.name in self.results)
+            for t in self.tasks
+            if modules[t.name] is not None
+        ]
+        for name, occupant in colocated(entries).items():
+            skip.add(name)
+            task = self.by_name[name]
+            if task.parked or name in self.results:
+                continue  # a second obstacle in a module that is blocked already
+            self.results[name] = _unfinished(name, task, observation, self.carried, "displaced")
+            self.events.append(
+                Event(
+                    observation.time_s,
+                    "displaced",
+                    f"{name} shares M{modules[name]} with {occupant}: left out of the plan",
+                    {"object": name, "module": modules[name]},
+                )
+            )
+        return skip
+
+    def _plan_tasks(self, modules: Mapping[str, int | None], skip: set[str]) -> list[PlanTask]:
+        out = []
+        for task in self.tasks:
+            module = modules[task.name]
+            finished = task.name in self.results
+            if task.name in skip:
+                continue
+            if module is None:
+                if finished or task.parked:
+                    continue  # lost or untracked: no longer an obstacle the planner can use
+                raise PlanningError(f"object {task.name!r} is not tracked; cannot plan")
+            if task.parked or finished:
+                out.append(PlanTask.parked_at(task.name, module))
+            else:
+                out.append(PlanTask(task.name, module, self.layout.module_of(*task.target)))
+        return out
+
+    def start(self, observation: Observation, *, replan: bool) -> dict[str, FollowerProgram]:
+        """Plan from where every object is; a follower program per moving object."""
+        modules = {t.name: self._module(observation, t.name) for t in self.tasks}
+        skip = self._drop_colocated(observation, modules) if replan else set()
+        plan_tasks = self._plan_tasks(modules, skip)
+        the_plan = plan(self.layout, plan_tasks, self.policy)
+        self.plans.append(the_plan)
+        self.clock = StepClock()
+        self.programs = {}
+        for pt in plan_tasks:
+            if pt.parked:
+                continue
+            task = self.by_name[pt.name]
+            self.programs[pt.name] = FollowerProgram(
+                self.layout,
+                ReachTask(task.obj, observation.objects[task.name].xy, task.target),
+                the_plan.paths[pt.name],
+                self.clock,
+                self.config,
+                period_s=self.platform.control_period_s,
+                stroke_m=(self.platform.limits.lower_m, self.platform.limits.upper_m),
+                seed=self.seed * 7919 + len(self.plans) * 101 + self.names.index(pt.name),
+            )
+        return dict(self.programs)
 
 
 @dataclass
-class _Live:
-    program: FollowerProgram
-    gen: Generator[ActuatorRequest, Observation, ReachResult]
-    request: ActuatorRequest
-    transfers: int = 0
-    retries: int = 0
+class RestingObjectsCompensation:
+    """While an object is being passed, the free actuators of the modules where other
+    objects rest (waiting for the barrier, finished or parked) are set by ``strategy``
+    (a loop :class:`~mantagrid.runtime.loop.Compensator`)."""
+
+    strategy: Compensation
+    supervisor: ParallelSupervisor
+    stroke_m: tuple[float, float]
+
+    def writes(
+        self,
+        requests: Mapping[str, ActuatorRequest],
+        heights: Mapping[int, float],
+        observation: Observation,
+    ) -> list[ActuatorRequest]:
+        layout = self.supervisor.layout
+        passing = [r for r in requests.values() if r.heights and r.role == "passing"]
+        if not passing or self.strategy.name == "none":
+            return []
+        active: set[int] = set()
+        commands: dict[int, float] = {}
+        for write in passing:
+            commands.update(write.heights)
+            for module in range(layout.n_modules):
+                if set(layout.actuators_of(module)) <= set(write.heights):
+                    active.add(module)
+        touched = {n for m in active for n in layout.neighbours(m)} - active
+        passive: set[int] = set()
+        for name in self.supervisor.resting(requests):
+            pose = observation.objects.get(name)
+            here = layout.module_at(*pose.xy) if pose is not None and pose.valid else None
+            if here is not None and here in touched:
+                passive.add(here)
+        if not passive:
+            return []
+        out_heights = self.strategy.compensate(
+            layout,
+            sorted(active),
+            commands,
+            passive=sorted(passive),
+            stroke_m=self.stroke_m,
+            occupied=sorted(passive),
+        )
+        out = []
+        for module in sorted(passive):
+            own = {a: h for a, h in out_heights.items() if a in layout.actuators_of(module)}
+            if own:
+                out.append(
+                    ActuatorRequest("compensation", "compensation", module, own, "compensation")
+                )
+        return out
+
+
+class _Tally:
+    """Counts arbitrations and keeps every event (a loop recorder)."""
+
+    def __init__(self) -> None:
+        self.arbitrations = 0
+        self.events: list[Event] = []
+
+    def record_step(self, step: StepRecord) -> None:
+        self.arbitrations += len(step.arbitrations)
+
+    def record_event(self, event: Event, source: str | None) -> None:
+        self.events.append(event)
 
 
 def run_parallel(
@@ -207,8 +425,7 @@ def run_parallel(
     seed: int = 0,
     max_replans: int = 3,
     compensation: str = "level",
-    on_step: StepHook | None = None,
-    on_event: Callable[[str, TaskEvent], None] | None = None,
+    recorders: Sequence[Recorder] = (),
 ) -> MultiResult:
     """Reset ``platform`` with every object at its start and run all tasks in parallel.
 
@@ -220,242 +437,45 @@ def run_parallel(
     from mantagrid.control.compensation import get_strategy
 
     strategy = get_strategy(compensation)
-    layout = platform.layout
     config = config or ReachConfig()
     names = [t.name for t in tasks]
     if len(set(names)) != len(names):
         raise ConfigError("object names in a multi-object run must be unique")
-    by_name = {t.name: t for t in tasks}
     observation = platform.reset(
         Scene(tuple(PlacedObject(t.obj, *t.start) for t in tasks), seed=seed)
     )
     t0 = observation.time_s
-    results: dict[str, ReachResult] = {}
-    carried: dict[str, tuple[int, int, list[int]]] = {}
-    plans: list[Plan] = []
-    arbitrations = 0
-    all_events: list[TaskEvent] = []
-
-    def current_module(name: str) -> int | None:
-        pose = observation.objects[name]
-        return layout.module_at(*pose.xy) if pose.valid else None
-
-    def start_programs(replan: bool) -> tuple[StepClock, dict[str, _Live]]:
-        modules = {t.name: current_module(t.name) for t in tasks}
-        skip: set[str] = set()
-        if replan:
-            for name, occupant in colocated(
-                [
-                    (t.name, modules[t.name], t.parked or t.name in results)
-                    for t in tasks
-                    if modules[t.name] is not None
-                ]
-            ).items():
-                skip.add(name)
-                task = by_name[name]
-                if task.parked or name in results:
-                    continue  # a second obstacle in a module that is blocked already
-                # pushed into a module another object holds: no plan can start from there,
-                # so this object is given up and the others go on
-                results[name] = _unfinished(name, task, observation, carried, "displaced")
-                all_events.append(
-                    TaskEvent(
-                        observation.time_s,
-                        "displaced",
-                        f"{name} shares M{modules[name]} with {occupant}: left out of the plan",
-                        {"object": name, "module": modules[name]},
-                    )
-                )
-        plan_tasks = []
-        for task in tasks:
-            module = modules[task.name]
-            finished = task.name in results
-            if task.name in skip:
-                continue
-            if module is None:
-                if finished or task.parked:
-                    continue  # lost or untracked: no longer an obstacle the planner can use
-                raise PlanningError(f"object {task.name!r} is not tracked; cannot plan")
-            if task.parked or finished:
-                plan_tasks.append(PlanTask.parked_at(task.name, module))
-            else:
-                plan_tasks.append(PlanTask(task.name, module, layout.module_of(*task.target)))
-        the_plan = plan(layout, plan_tasks, policy)
-        plans.append(the_plan)
-        clock = StepClock()
-        live: dict[str, _Live] = {}
-        for pt in plan_tasks:
-            if pt.parked:
-                continue
-            task = by_name[pt.name]
-            program = FollowerProgram(
-                layout,
-                ReachTask(task.obj, observation.objects[task.name].xy, task.target),
-                the_plan.paths[pt.name],
-                clock,
-                config,
-                period_s=platform.control_period_s,
-                stroke_m=(platform.limits.lower_m, platform.limits.upper_m),
-                seed=seed * 7919 + len(plans) * 101 + names.index(pt.name),
-            )
-            gen = program.run()
-            live[pt.name] = _Live(program, gen, next(gen))
-        return clock, live
-
-    clock, live = start_programs(replan=False)
-    replans = 0
-    replan_wanted = False
-    limit = int(math.ceil((config.timeout_s * 4 + 60.0) / platform.control_period_s))
-    seen: dict[str, int] = {}
-    for _ in range(limit):
-        if not live:
-            break
-        finished_now: list[str] = []
-        requests: dict[str, ActuatorRequest] = {}
-        for name, entry in live.items():
-            try:
-                entry.request = entry.gen.send(observation)
-            except StopIteration as stop:
-                result: ReachResult = stop.value
-                program = entry.program
-                if program.deviated:
-                    replan_wanted = True
-                    base = carried.get(name, (0, 0, []))
-                    carried[name] = (
-                        base[0] + program.transfers,
-                        base[1] + program.retries,
-                        base[2] + program.visited,
-                    )
-                else:
-                    results[name] = _merge(result, carried.get(name))
-                    if not result.success:
-                        replan_wanted = True
-                finished_now.append(name)
-                continue
-            requests[name] = entry.request
-            events = entry.program.events[seen.get(name, 0) :]
-            seen[name] = len(entry.program.events)
-            for event in events:
-                all_events.append(event)
-                if on_event is not None:
-                    on_event(name, event)
-        for name in finished_now:
-            del live[name]
-            seen.pop(name, None)
-        # the barrier: the next step starts when every live follower finished this one
-        if live and all(e.program.done_step >= clock.step for e in live.values()):
-            if replan_wanted and replans < max_replans:
-                replans += 1
-                replan_wanted = False
-                for name, entry in live.items():
-                    base = carried.get(name, (0, 0, []))
-                    carried[name] = (
-                        base[0] + entry.program.transfers,
-                        base[1] + entry.program.retries,
-                        base[2] + entry.program.visited,
-                    )
-                    entry.gen.close()
-                try:
-                    clock, live = start_programs(replan=True)
-                except PlanningError as err:
-                    all_events.append(
-                        TaskEvent(observation.time_s, "plan_failed", f"cannot replan: {err}")
-                    )
-                    for name in names:
-                        if name not in results and not by_name[name].parked:
-                            results[name] = _unfinished(
-                                name, by_name[name], observation, carried, "plan_failed"
-                            )
-                    live = {}
-                    break
-                seen.clear()
-                continue
-            clock.step += 1
-        if not live:
-            break
-        writes = [
-            WriteRequest(
-                writer=name,
-                role=_role(req.role),
-                module=live[name].program.visited[-1] if live[name].program.visited else 0,
-                heights=dict(req.heights),
-            )
-            for name, req in requests.items()
-            if req.heights and name in live
-        ]
-        writes += _compensation_writes(
-            strategy, layout, writes, live, results, observation, platform, by_name
-        )
-        decision = arbitrate(writes)
-        arbitrations += len(decision.records)
-        commands = np.array(platform.level(), dtype=float)
-        for actuator, height in decision.heights.items():
-            commands[actuator] = height
-        observation = platform.apply(commands)
-        if on_step is not None:
-            on_step(observation, requests, list(decision.records))
+    supervisor = ParallelSupervisor(platform, tasks, config, policy, seed, max_replans)
+    programs = supervisor.start(observation, replan=False)
+    tally = _Tally()
+    episode = run_episode(
+        platform,
+        programs,
+        observation,
+        max_steps=int(math.ceil((config.timeout_s * 4 + 60.0) / platform.control_period_s)),
+        recorders=[*recorders, tally],
+        compensator=RestingObjectsCompensation(
+            strategy, supervisor, (platform.limits.lower_m, platform.limits.upper_m)
+        ),
+        supervisor=supervisor,
+    )
+    results = supervisor.results
     for name in names:
-        if name not in results and not by_name[name].parked:
+        if name not in results and not supervisor.by_name[name].parked:
             results[name] = _unfinished(
-                name, by_name[name], observation, carried, "replans_exhausted"
+                name,
+                supervisor.by_name[name],
+                episode.observation,
+                supervisor.carried,
+                "replans_exhausted",
             )
     return MultiResult(
         results={n: results[n] for n in names if n in results},
-        plans=plans,
-        arbitrations=arbitrations,
-        time_s=observation.time_s - t0,
-        events=all_events,
+        plans=supervisor.plans,
+        arbitrations=tally.arbitrations,
+        time_s=episode.observation.time_s - t0,
+        events=tally.events,
     )
-
-
-def _compensation_writes(
-    strategy: Any,
-    layout: Layout,
-    writes: list[WriteRequest],
-    live: Mapping[str, _Live],
-    results: Mapping[str, ReachResult],
-    observation: Observation,
-    platform: Platform,
-    by_name: Mapping[str, ObjectTask],
-) -> list[WriteRequest]:
-    """Compensation requests for the modules of resting objects while a pass is under way."""
-    passing = [w for w in writes if w.role == "passing"]
-    if not passing or strategy.name == "none":
-        return []
-    active_modules: set[int] = set()
-    commands: dict[int, float] = {}
-    for write in passing:
-        commands.update(write.heights)
-        for module in range(layout.n_modules):
-            if set(layout.actuators_of(module)) <= set(write.heights):
-                active_modules.add(module)
-    resting = {w.writer for w in writes if w.role == "hold"} | {
-        name for name in results if name not in live
-    }
-    resting |= {name for name, task in by_name.items() if task.parked}
-    touched = {n for m in active_modules for n in layout.neighbours(m)} - active_modules
-    passive: set[int] = set()
-    for name in resting:
-        pose = observation.objects.get(name)
-        here = layout.module_at(*pose.xy) if pose is not None and pose.valid else None
-        if here is not None and here in touched:
-            passive.add(here)
-    if not passive:
-        return []
-    heights = strategy.compensate(
-        layout,
-        sorted(active_modules),
-        commands,
-        passive=sorted(passive),
-        stroke_m=(platform.limits.lower_m, platform.limits.upper_m),
-        occupied=sorted(passive),
-    )
-    out = []
-    for module in sorted(passive):
-        own = {a: h for a, h in heights.items() if a in layout.actuators_of(module)}
-        if own:
-            out.append(WriteRequest("compensation", "compensation", module, own))
-    return out
 
 
 def colocated(entries: Sequence[tuple[str, int | None, bool]]) -> dict[str, str]:
@@ -476,16 +496,7 @@ def colocated(entries: Sequence[tuple[str, int | None, bool]]) -> dict[str, str]
     }
 
 
-def _role(role: str) -> Role:
-    """Map a program's request role to the arbiter's priority classes."""
-    if role in ("pass", "catch"):
-        return "passing"
-    if role in ("position", "centre"):
-        return "positioning"
-    return "hold"
-
-
-def _merge(result: ReachResult, carried: tuple[int, int, list[int]] | None) -> ReachResult:
+def _merge(result: ReachResult, carried: Carried | None) -> ReachResult:
     if carried is None:
         return result
     transfers, retries, visited = carried
@@ -503,7 +514,7 @@ def _unfinished(
     name: str,
     task: ObjectTask,
     observation: Observation,
-    carried: Mapping[str, tuple[int, int, list[int]]],
+    carried: Mapping[str, Carried],
     outcome: Outcome,
 ) -> ReachResult:
     pose = observation.objects[name]

@@ -35,12 +35,11 @@ from __future__ import annotations
 import itertools
 import math
 from collections import deque
-from collections.abc import Callable, Generator, Mapping
+from collections.abc import Generator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
-import numpy as np
-
+from mantagrid.control.arbiter import ActuatorRequest
 from mantagrid.control.passing import (
     PASS_DIRECTIONS,
     PassDirection,
@@ -52,10 +51,14 @@ from mantagrid.control.passing import (
 )
 from mantagrid.control.position import PositionController, PositionGains, gains_for
 from mantagrid.errors import ConfigError
+from mantagrid.events import Event
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
 from mantagrid.planning.routes import ManhattanRouter, ModuleRouter
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
+from mantagrid.recording.recorder import Recorder
+from mantagrid.runtime.loop import run_episode
+from mantagrid.runtime.programs import request
 
 PassMode = Literal["timed", "closed-loop"]
 PASS_MODES: tuple[PassMode, ...] = ("timed", "closed-loop")
@@ -172,23 +175,6 @@ class ReachTask:
     target: tuple[float, float]
 
 
-@dataclass(frozen=True)
-class ActuatorRequest:
-    """What a program wants for one control step: heights of some actuators."""
-
-    role: str
-    """``centre``, ``pass``, ``catch``, ``settle``, ``position`` or ``hold``."""
-    heights: Mapping[int, float]
-
-
-@dataclass(frozen=True)
-class TaskEvent:
-    time_s: float
-    kind: str
-    message: str
-    data: Mapping[str, Any] = field(default_factory=dict)
-
-
 @dataclass
 class ReachResult:
     """How a reach task ended (the ``mantagrid reach --json`` object, plus details)."""
@@ -260,7 +246,7 @@ class ReachProgram:
         layout.module_of(*task.start)
         self.gains = self.config.gains or gains_for(task.obj.name)
         self.schedule = self.config.schedule or timed_schedule_for(task.obj.name)
-        self.events: list[TaskEvent] = []
+        self.events: list[Event] = []
         self.visited: list[int] = []
         self.transfers = 0
         self.retries = 0
@@ -273,7 +259,7 @@ class ReachProgram:
     # ------------------------------------------------------------------ helpers
     def _event(self, kind: str, message: str, **data: Any) -> None:
         time_s = self._obs.time_s if self._obs is not None else 0.0
-        self.events.append(TaskEvent(time_s, kind, message, data))
+        self.events.append(Event(time_s, kind, message, data))
 
     def _controller(self, module: int) -> PositionController:
         if module not in self._controllers:
@@ -286,6 +272,9 @@ class ReachProgram:
                 seed=self.seed * 1000 + module,
             )
         return self._controllers[module]
+
+    def _request(self, phase: str, heights: Mapping[int, float]) -> ActuatorRequest:
+        return request(self.name, phase, heights, self.visited[-1] if self.visited else 0)
 
     def _xy(self) -> tuple[float, float]:
         assert self._obs is not None
@@ -312,7 +301,7 @@ class ReachProgram:
         self, role: str, heights: Mapping[int, float]
     ) -> Generator[ActuatorRequest, Observation, None]:
         """Yield one request; take in the observation; check lost, stale and timeout."""
-        obs = yield ActuatorRequest(role, dict(heights))
+        obs = yield self._request(role, heights)
         self._take(obs)
         pose = obs.objects[self.name]
         if not pose.valid:
@@ -324,7 +313,7 @@ class ReachProgram:
                         "failed", f"tracking stale for {waited:.1f} s", outcome="stale_tracking"
                     )
                     raise _Finished("stale_tracking")
-                obs = yield ActuatorRequest("hold", {})
+                obs = yield self._request("hold", {})
                 self._take(obs)
                 waited += self.period_s
             self._event("tracking_back", f"tracking of {self.name} back after {waited:.1f} s")
@@ -618,7 +607,7 @@ class ReachProgram:
 
     def run(self) -> ProgramGen:
         """The program: yields requests, receives observations, returns the result."""
-        first = yield ActuatorRequest("hold", {})
+        first = yield self._request("hold", {})
         outcome: Outcome = "reached"
         try:
             self._take(first)
@@ -655,46 +644,25 @@ class ReachProgram:
         )
 
 
-StepHook = Callable[[Observation, ActuatorRequest, list[TaskEvent]], None]
-"""Called after every control step with the observation, the request and new events."""
-
-
-def requests_to_commands(base: np.ndarray, request: ActuatorRequest) -> np.ndarray:
-    """A full command vector: ``base`` (usually level) overwritten by the request."""
-    commands = np.array(base, dtype=float)
-    for actuator, height in request.heights.items():
-        commands[actuator] = height
-    return commands
-
-
-def drive(
+def continue_reach(
     platform: Platform,
     program: ReachProgram,
     observation: Observation,
     *,
-    on_step: StepHook | None = None,
+    recorders: Sequence[Recorder] = (),
     max_steps: int | None = None,
 ) -> tuple[ReachResult, Observation]:
     """Run ``program`` on ``platform`` from ``observation`` (no reset) to its end."""
-    gen = program.run()
-    next(gen)
     limit = max_steps or int(
         math.ceil((program.config.timeout_s + 60.0) / platform.control_period_s)
     )
-    seen = len(program.events)
-    for _ in range(limit + 1):
-        try:
-            request = gen.send(observation)
-        except StopIteration as stop:
-            result: ReachResult = stop.value
-            if on_step is not None and len(program.events) > seen:
-                on_step(observation, ActuatorRequest("done", {}), program.events[seen:])
-            return result, observation
-        observation = platform.apply(requests_to_commands(platform.level(), request))
-        if on_step is not None:
-            on_step(observation, request, program.events[seen:])
-        seen = len(program.events)
-    raise ConfigError("reach program did not finish within its step limit")  # pragma: no cover
+    episode = run_episode(
+        platform, [program], observation, max_steps=limit + 1, recorders=recorders
+    )
+    if program.name not in episode.results:
+        raise ConfigError("reach program did not finish within its step limit")  # pragma: no cover
+    result: ReachResult = episode.results[program.name]
+    return result, episode.observation
 
 
 def _program(
@@ -722,13 +690,15 @@ def run_reach(
     *,
     seed: int = 0,
     router: ModuleRouter | None = None,
-    on_step: StepHook | None = None,
+    recorders: Sequence[Recorder] = (),
     max_steps: int | None = None,
 ) -> ReachResult:
     """Reset ``platform`` with the task's object at its start and run the task to its end."""
     program = _program(platform, task, config, seed, router)
     observation = platform.reset(Scene((PlacedObject(task.obj, *task.start),), seed=seed))
-    result, _ = drive(platform, program, observation, on_step=on_step, max_steps=max_steps)
+    result, _ = continue_reach(
+        platform, program, observation, recorders=recorders, max_steps=max_steps
+    )
     return result
 
 
@@ -741,7 +711,7 @@ def run_reach_sequence(
     *,
     seed: int = 0,
     router: ModuleRouter | None = None,
-    on_step: StepHook | None = None,
+    recorders: Sequence[Recorder] = (),
 ) -> list[ReachResult]:
     """One reset, then one reach task per target in turn, each starting where the object is.
 
@@ -752,7 +722,7 @@ def run_reach_sequence(
     for leg, target in enumerate(targets):
         here = observation.objects[obj.name].xy
         program = _program(platform, ReachTask(obj, here, target), config, seed + leg, router)
-        result, observation = drive(platform, program, observation, on_step=on_step)
+        result, observation = continue_reach(platform, program, observation, recorders=recorders)
         results.append(result)
         if not result.success:
             break

@@ -5,23 +5,20 @@ The caller builds the platform (the simulation for the CLI) and passes it in.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mantagrid.logs import RunWriter, actuator_array, object_track, read_trajectory
-from mantagrid.platform.base import Observation, Platform
+from mantagrid.errors import ConfigError
+from mantagrid.platform.base import Platform
 from mantagrid.plotting import plot_actuators, plot_top_view
-from mantagrid.progress import NullProgress
-from mantagrid.runtime.reach import (
-    ActuatorRequest,
-    ReachConfig,
-    ReachResult,
-    ReachTask,
-    TaskEvent,
-    run_reach,
-)
+from mantagrid.progress import EpisodeProgress, NullProgress
+from mantagrid.recording import RunFolder, RunRecorder, actuator_array, object_track
+from mantagrid.recording.recorder import Recorder
+from mantagrid.recording.trajectory import read_trajectory
+from mantagrid.runtime.reach import ReachConfig, ReachResult, ReachTask, run_reach
 
 
 @dataclass(frozen=True)
@@ -52,51 +49,33 @@ def run_reach_job(
         "seed": options.seed,
         "platform": platform.describe(),
     }
+    if options.video and render is None:
+        raise ConfigError("this platform cannot render: --video needs the simulation")
     name = options.name or f"reach-{task.obj.name}"
-    with RunWriter(root=options.runs_dir, name=name, config=config, seed=options.seed) as writer:
-        video_cm = None
-        if options.video:
-            if render is None:
-                from mantagrid.errors import ConfigError
-
-                raise ConfigError("this platform cannot render: --video needs the simulation")
-            from mantagrid.video import VideoWriter
+    with (
+        RunFolder(root=options.runs_dir, name=name, config=config, seed=options.seed) as folder,
+        contextlib.ExitStack() as stack,
+    ):
+        progress: EpisodeProgress | NullProgress = (
+            EpisodeProgress(limit_s=options.config.timeout_s)
+            if options.show_progress
+            else NullProgress()
+        )
+        stack.enter_context(progress)
+        recorders: list[Recorder] = [RunRecorder(folder), progress]
+        if options.video and render is not None:
+            from mantagrid.video import FrameRecorder, VideoWriter
 
             fps = max(1, int(round(1.0 / platform.control_period_s)))
-            video_cm = VideoWriter(writer.path_for("video.mp4"), fps=fps)
-        progress, advance = _progress(options.show_progress, options.config.timeout_s)
-        phase = ["starting"]
-
-        def on_step(obs: Observation, request: ActuatorRequest, events: list[TaskEvent]) -> None:
-            writer.log_step(obs, obs.applied_commands)
-            for platform_event in obs.events:
-                writer.log_event(
-                    platform_event.kind,
-                    platform_event.message,
-                    time_s=platform_event.time_s,
-                    **platform_event.data,
-                )
-            for event in events:
-                writer.log_event(event.kind, event.message, time_s=event.time_s, **event.data)
-                if event.kind in ("phase", "pass_start", "retry", "handover"):
-                    phase[0] = event.message
-            if video_cm is not None and render is not None:
-                video_cm.append(render())
-            advance(f"{request.role}: {phase[0]}"[:40], obs.time_s)
-
-        try:
-            with progress:
-                result = run_reach(
-                    platform, task, options.config, seed=options.seed, on_step=on_step
-                )
-        finally:
-            if video_cm is not None:
-                video_cm.close()
-        writer.flush()
-        writer.write_summary({**result.to_dict(), "run_dir": str(writer.path)})
+            video = stack.enter_context(VideoWriter(folder.path_for("video.mp4"), fps=fps))
+            recorders.append(FrameRecorder(video, render))
+        result = run_reach(platform, task, options.config, seed=options.seed, recorders=recorders)
+        stack.close()
+        folder.trajectory.flush()
+        folder.write_summary({**result.to_dict(), "run_dir": str(folder.path)})
         if options.figures:
-            reach_figures(writer.path, platform, result, options.config.threshold_m)
-    return result, writer.path
+            reach_figures(folder.path, platform, result, options.config.threshold_m)
+    return result, folder.path
 
 
 def reach_figures(
@@ -125,21 +104,3 @@ def reach_figures(
         labels=[f"A{i}" for i in range(layout.n_actuators)],
         title="measured actuator heights",
     )
-
-
-def _progress(show: bool, timeout_s: float) -> tuple[Any, Callable[[str, float], None]]:
-    if not show:
-        return NullProgress(), lambda phase, time_s: None
-    from rich.progress import Progress, TextColumn, TimeElapsedColumn
-
-    progress = Progress(
-        TextColumn("[bold]{task.description:<40}"),
-        TextColumn("sim {task.fields[sim_time]:6.1f} s of at most {task.fields[limit]:g} s"),
-        TimeElapsedColumn(),
-    )
-    task = progress.add_task("starting", total=None, sim_time=0.0, limit=timeout_s)
-
-    def advance(phase: str, time_s: float) -> None:
-        progress.update(task, description=phase, sim_time=time_s)
-
-    return progress, advance

@@ -1,4 +1,4 @@
-"""Run reach tasks on the simulated platform for an experiment trial, with a run folder."""
+"""Reach tasks on a simulated backend for an experiment trial, with a run folder."""
 
 from __future__ import annotations
 
@@ -8,19 +8,14 @@ from typing import Any
 
 import numpy as np
 
+from mantagrid.events import Event
 from mantagrid.layout import Layout
-from mantagrid.logs import RunWriter
 from mantagrid.objects import resolve_object
-from mantagrid.platform.base import Observation
 from mantagrid.platform.registry import create_platform
 from mantagrid.plotting import plot_top_view
-from mantagrid.runtime.reach import (
-    ActuatorRequest,
-    ReachConfig,
-    ReachResult,
-    TaskEvent,
-    run_reach_sequence,
-)
+from mantagrid.recording import RunFolder, RunRecorder
+from mantagrid.recording.recorder import StepRecord
+from mantagrid.runtime.reach import ReachConfig, ReachResult, run_reach_sequence
 
 
 @dataclass
@@ -35,11 +30,46 @@ class Crossing:
 
 
 @dataclass
+class TrackProbe:
+    """A loop recorder that keeps one object's valid tracked positions, the phase of its
+    program at each, and every module change the tracker saw."""
+
+    layout: Layout
+    name: str
+    samples: list[tuple[float, float, float]] = field(default_factory=list)
+    phases: list[str] = field(default_factory=list)
+    crossings: list[Crossing] = field(default_factory=list)
+    _module: int | None = None
+
+    def record_step(self, step: StepRecord) -> None:
+        obs = step.observation
+        pose = obs.objects[self.name]
+        if not pose.valid:
+            return
+        x, y = pose.xy
+        self.samples.append((obs.time_s, x, y))
+        request = step.requests.get(self.name)
+        self.phases.append(request.phase if request is not None else "")
+        module = self.layout.module_at(x, y)
+        if module is not None and self._module is not None and module != self._module:
+            self.crossings.append(Crossing(self._module, module, x, y, obs.time_s))
+        if module is not None:
+            self._module = module
+
+    def record_event(self, event: Event, source: str | None) -> None:
+        return None
+
+    def track(self) -> np.ndarray:
+        """(N, 3): time, x, y of every valid tracked pose, one per control step."""
+        return np.array(self.samples, dtype=float).reshape(-1, 3)
+
+
+@dataclass
 class SimulatedRun:
     results: list[ReachResult]
     track: np.ndarray
     """(N, 3): time, x, y of every valid tracked pose, one per control step."""
-    roles: list[str]
+    phases: list[str]
     crossings: list[Crossing] = field(default_factory=list)
     run_dir: Path | None = None
 
@@ -57,12 +87,10 @@ def simulate_reach_sequence(
     backend: str = "fabric",
     figure: bool = True,
 ) -> SimulatedRun:
+    """One object from ``start`` to each of ``targets`` in turn on a fresh ``backend``."""
     layout = Layout.from_grid(grid)
     spec = resolve_object(object_name)
-    samples: list[tuple[float, float, float]] = []
-    roles: list[str] = []
-    crossings: list[Crossing] = []
-    last_module: list[int | None] = [None]
+    probe = TrackProbe(layout, spec.name)
     run_config = {
         "grid": grid,
         "object": spec.to_dict(),
@@ -72,33 +100,21 @@ def simulate_reach_sequence(
         "backend": backend,
     }
     with (
-        RunWriter(root=runs_dir, name=name, config=run_config, seed=seed) as writer,
+        RunFolder(root=runs_dir, name=name, config=run_config, seed=seed) as folder,
         create_platform(backend, layout) as platform,
     ):
-
-        def on_step(obs: Observation, request: ActuatorRequest, events: list[TaskEvent]) -> None:
-            writer.log_step(obs, obs.applied_commands)
-            for event in events:
-                writer.log_event(event.kind, event.message, time_s=event.time_s, **event.data)
-            pose = obs.objects[spec.name]
-            if not pose.valid:
-                return
-            x, y = pose.xy
-            samples.append((obs.time_s, x, y))
-            roles.append(request.role)
-            module = layout.module_at(x, y)
-            previous = last_module[0]
-            if module is not None and previous is not None and module != previous:
-                crossings.append(Crossing(previous, module, x, y, obs.time_s))
-            if module is not None:
-                last_module[0] = module
-
         results = run_reach_sequence(
-            platform, spec, start, targets, config, seed=seed, on_step=on_step
+            platform,
+            spec,
+            start,
+            targets,
+            config,
+            seed=seed,
+            recorders=[RunRecorder(folder), probe],
         )
-        writer.write_summary({"legs": [r.to_dict() for r in results]})
-        run_dir = writer.path
-    track = np.array(samples, dtype=float).reshape(-1, 3)
+        folder.write_summary({"legs": [r.to_dict() for r in results]})
+        run_dir = folder.path
+    track = probe.track()
     if figure and track.shape[0]:
         plot_top_view(
             layout,
@@ -109,7 +125,7 @@ def simulate_reach_sequence(
             threshold_m=config.threshold_m,
             title=f"{name}: " + ", ".join(r.outcome for r in results),
         )
-    return SimulatedRun(results, track, roles, crossings, run_dir)
+    return SimulatedRun(results, track, probe.phases, probe.crossings, run_dir)
 
 
 def leg_summary(results: list[ReachResult], n_legs: int) -> dict[str, Any]:

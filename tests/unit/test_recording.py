@@ -1,4 +1,4 @@
-"""Run folders: trajectory round trip, crash safety, events, schema checks."""
+"""Run folders: trajectory round trip, crash safety, events, schema checks, recorders."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ import json
 import shutil
 import subprocess
 import sys
-import time
 from datetime import datetime, timedelta
 from pathlib import Path
 
@@ -15,11 +14,14 @@ import pytest
 import yaml
 
 import mantagrid
-from mantagrid import logs
+from mantagrid import recording
 from mantagrid.errors import RunFolderError
 from mantagrid.layout import Layout
-from mantagrid.logs import (
-    RunWriter,
+from mantagrid.platform.base import Observation, PlatformEvent, TrackedPose
+from mantagrid.recording import (
+    RunFolder,
+    RunRecorder,
+    StepRecord,
     actuator_array,
     object_names,
     object_track,
@@ -27,7 +29,6 @@ from mantagrid.logs import (
     read_metadata,
     read_trajectory,
 )
-from mantagrid.platform.base import Observation, PlatformEvent, TrackedPose
 
 LAYOUT = Layout(2, 2)
 N_ACT = LAYOUT.n_actuators  # 9
@@ -75,10 +76,10 @@ def make_step(
 def test_trajectory_round_trip_exact_over_several_parts(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     steps = [make_step(k) for k in range(7)]
-    with RunWriter(run_dir, config={"grid": "2x2"}, seed=3, flush_interval_s=0) as run:
+    with RunFolder(run_dir, config={"grid": "2x2"}, seed=3, flush_interval_s=0) as run:
         for obs, cmd in steps:
-            run.log_step(obs, cmd)
-        assert run.rows_written == 7
+            run.trajectory.append(obs, cmd)
+        assert run.trajectory.rows_written == 7
     parts = sorted((run_dir / "trajectory").glob("part-*.parquet"))
     assert [p.name for p in parts] == [f"part-{i:05d}.parquet" for i in range(7)]
 
@@ -122,18 +123,30 @@ def test_trajectory_round_trip_exact_over_several_parts(tmp_path: Path) -> None:
         object_track(table, "ghost")
 
 
+class FakeClock:
+    """A clock the test moves by hand."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
 def test_buffered_rows_flush_on_interval_and_close(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    with RunWriter(run_dir, flush_interval_s=0.2) as run:
+    clock = FakeClock()
+    with RunFolder(run_dir, flush_interval_s=1.0, clock=clock) as run:
         for k in range(3):
-            run.log_step(*make_step(k))
-        assert run.parts_written == 0  # still buffered
-        time.sleep(0.25)
-        run.log_step(*make_step(3))  # interval passed: all 4 rows go out
-        assert run.parts_written == 1
-        run.log_step(*make_step(4))
-        assert run.parts_written == 1
-    assert run.parts_written == 2  # the rest at close
+            run.trajectory.append(*make_step(k))
+            clock.now += 0.25
+        assert run.trajectory.parts_written == 0  # 0.75 s: still buffered
+        clock.now += 0.25
+        run.trajectory.append(*make_step(3))  # 1 s passed: all 4 rows go out
+        assert run.trajectory.parts_written == 1
+        run.trajectory.append(*make_step(4))
+        assert run.trajectory.parts_written == 1
+    assert run.trajectory.parts_written == 2  # the rest at close
     assert read_trajectory(run_dir).column("time_s").to_pylist() == pytest.approx(
         [0.1, 0.2, 0.3, 0.4, 0.5]
     )
@@ -141,10 +154,10 @@ def test_buffered_rows_flush_on_interval_and_close(tmp_path: Path) -> None:
 
 def test_crash_keeps_written_parts_and_marks_failed(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    with pytest.raises(ZeroDivisionError), RunWriter(run_dir, flush_interval_s=0) as run:
+    with pytest.raises(ZeroDivisionError), RunFolder(run_dir, flush_interval_s=0) as run:
         for k in range(4):
-            run.log_step(*make_step(k))
-        run.log_event("note", "about to crash")
+            run.trajectory.append(*make_step(k))
+        run.events.write("note", "about to crash")
         _ = 1 / 0
     meta = read_metadata(run_dir)
     assert meta["status"].startswith("failed: ")
@@ -161,10 +174,10 @@ def test_crash_flushes_buffered_rows(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     with (
         pytest.raises(RuntimeError, match="boom"),
-        RunWriter(run_dir, flush_interval_s=3600) as run,
+        RunFolder(run_dir, flush_interval_s=3600) as run,
     ):
-        run.log_step(*make_step(0))
-        run.log_step(*make_step(1))
+        run.trajectory.append(*make_step(0))
+        run.trajectory.append(*make_step(1))
         raise RuntimeError("boom\nsecond line")
     assert read_metadata(run_dir)["status"] == "failed: RuntimeError: boom"
     assert read_trajectory(run_dir).num_rows == 2
@@ -178,7 +191,7 @@ def test_metadata_and_config(tmp_path: Path) -> None:
         "objects": ("box", "puck"),
         "n": np.int64(3),
     }
-    run = RunWriter(run_dir, config=config, seed=11)
+    run = RunFolder(run_dir, config=config, seed=11)
     meta = read_metadata(run_dir)
     assert meta["status"] == "running"
     assert meta["end_time"] is None
@@ -203,7 +216,7 @@ def test_metadata_and_config(tmp_path: Path) -> None:
 
 
 def test_git_sha_none_outside_a_checkout(tmp_path: Path) -> None:
-    assert logs.git_sha(tmp_path) is None
+    assert recording.git_sha(tmp_path) is None
 
 
 @pytest.mark.skipif(shutil.which("git") is None, reason="git is not installed")
@@ -224,25 +237,28 @@ def test_git_sha_of_a_checkout(tmp_path: Path) -> None:
     git("commit", "-q", "-m", "c")
     sha = git("rev-parse", "HEAD")
     assert len(sha) == 40
-    assert logs.git_sha(tmp_path) == sha
+    assert recording.git_sha(tmp_path) == sha
 
 
 def test_events_lines_parse(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    with RunWriter(run_dir, flush_interval_s=0) as run:
-        run.log_event("start", "run started")
-        run.log_event(
+    with RunFolder(run_dir, flush_interval_s=0) as run:
+        run.events.write("start", "run started")
+        run.events.write(
             "goal",
             "reached",
             time_s=1.5,
-            distance_m=np.float32(0.25),
-            path=np.array([[0.0, 1.0], [2.0, 3.0]]),
-            ok=np.bool_(True),
-            bad=float("nan"),
+            data={
+                "distance_m": np.float32(0.25),
+                "path": np.array([[0.0, 1.0], [2.0, 3.0]]),
+                "ok": np.bool_(True),
+                "bad": float("nan"),
+            },
         )
         # flushed after every line: readable while the run is open
         assert len(read_events(run_dir)) == 2
-        run.log_step(*make_step(0))  # carries one command_clamped event
+        obs, cmd = make_step(0)  # carries one command_clamped event
+        RunRecorder(run).record_step(StepRecord(obs, cmd))
     lines = (run_dir / "events.jsonl").read_text().splitlines()
     assert len(lines) == 3
     parsed = [json.loads(line) for line in lines]
@@ -267,14 +283,14 @@ def test_events_lines_parse(tmp_path: Path) -> None:
 
 
 def test_unserialisable_event_data_refused(tmp_path: Path) -> None:
-    with RunWriter(tmp_path / "run") as run, pytest.raises(RunFolderError, match="object"):
-        run.log_event("x", "y", thing=object())
+    with RunFolder(tmp_path / "run") as run, pytest.raises(RunFolderError, match="object"):
+        run.events.write("x", "y", data={"thing": object()})
 
 
 def test_truncated_last_event_line_is_skipped(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    with RunWriter(run_dir) as run:
-        run.log_event("a", "one")
+    with RunFolder(run_dir) as run:
+        run.events.write("a", "one")
     with (run_dir / "events.jsonl").open("a") as fh:
         fh.write('{"kind": "b", "mess')
     assert [e["kind"] for e in read_events(run_dir)] == ["a"]
@@ -284,19 +300,19 @@ def test_truncated_last_event_line_is_skipped(tmp_path: Path) -> None:
     ("names", "n_act"), [(("box",), N_ACT), (("box", "cup"), N_ACT), (NAMES, 4)]
 )
 def test_schema_change_raises(tmp_path: Path, names: tuple[str, ...], n_act: int) -> None:
-    with RunWriter(tmp_path / "run", flush_interval_s=0) as run:
-        run.log_step(*make_step(0))
+    with RunFolder(tmp_path / "run", flush_interval_s=0) as run:
+        run.trajectory.append(*make_step(0))
         with pytest.raises(RunFolderError, match="the run started with"):
-            run.log_step(*make_step(1, names=names, n_act=n_act))
-        run.log_step(*make_step(2))  # the writer still works afterwards
+            run.trajectory.append(*make_step(1, names=names, n_act=n_act))
+        run.trajectory.append(*make_step(2))  # the writer still works afterwards
     assert read_trajectory(tmp_path / "run").num_rows == 2
 
 
 def test_object_order_may_change(tmp_path: Path) -> None:
     swapped, cmd = make_step(1, names=("puck", "box"))
-    with RunWriter(tmp_path / "run") as run:
-        run.log_step(*make_step(0))
-        run.log_step(swapped, cmd)
+    with RunFolder(tmp_path / "run") as run:
+        run.trajectory.append(*make_step(0))
+        run.trajectory.append(swapped, cmd)
     table = read_trajectory(tmp_path / "run")
     assert object_names(table) == list(NAMES)
     np.testing.assert_array_equal(
@@ -307,8 +323,8 @@ def test_object_order_may_change(tmp_path: Path) -> None:
 
 def test_mismatched_actuator_vectors_raise(tmp_path: Path) -> None:
     obs, cmd = make_step(0)
-    with RunWriter(tmp_path / "run") as run, pytest.raises(RunFolderError, match="differ"):
-        run.log_step(obs, cmd[:5])
+    with RunFolder(tmp_path / "run") as run, pytest.raises(RunFolderError, match="differ"):
+        run.trajectory.append(obs, cmd[:5])
 
 
 def test_existing_non_empty_folder_refused(tmp_path: Path) -> None:
@@ -316,7 +332,7 @@ def test_existing_non_empty_folder_refused(tmp_path: Path) -> None:
     run_dir.mkdir()
     (run_dir / "keep.txt").write_text("precious")
     with pytest.raises(RunFolderError, match="not empty"):
-        RunWriter(run_dir)
+        RunFolder(run_dir)
     assert sorted(p.name for p in run_dir.iterdir()) == ["keep.txt"]
     assert (run_dir / "keep.txt").read_text() == "precious"
 
@@ -324,17 +340,17 @@ def test_existing_non_empty_folder_refused(tmp_path: Path) -> None:
 def test_existing_empty_folder_used(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
     run_dir.mkdir()
-    with RunWriter(run_dir):
+    with RunFolder(run_dir):
         pass
     assert (run_dir / "metadata.json").is_file()
     with pytest.raises(RunFolderError, match="not empty"):
-        RunWriter(run_dir)
+        RunFolder(run_dir)
 
 
 def test_timestamped_folder_under_root(tmp_path: Path) -> None:
-    with RunWriter(root=tmp_path, name="push") as first:
+    with RunFolder(root=tmp_path, name="push") as first:
         pass
-    with RunWriter(root=tmp_path, name="push") as second:
+    with RunFolder(root=tmp_path, name="push") as second:
         pass
     assert first.path.parent == tmp_path
     assert first.path.name.endswith("-push")
@@ -342,12 +358,12 @@ def test_timestamped_folder_under_root(tmp_path: Path) -> None:
     assert second.path != first.path
     assert read_metadata(first.path)["status"] == "completed"
     with pytest.raises(RunFolderError, match="bad run name"):
-        RunWriter(root=tmp_path, name="a/b")
+        RunFolder(root=tmp_path, name="a/b")
 
 
 def test_summary_and_extra_files(tmp_path: Path) -> None:
     run_dir = tmp_path / "run"
-    with RunWriter(run_dir) as run:
+    with RunFolder(run_dir) as run:
         run.write_summary({"success": np.bool_(True), "error_m": np.float64(0.012)})
         extra = run.path_for("figures/top.png")
         assert extra == run_dir / "figures" / "top.png"
@@ -359,19 +375,21 @@ def test_summary_and_extra_files(tmp_path: Path) -> None:
 
 
 def test_closed_writer_refuses_writes(tmp_path: Path) -> None:
-    run = RunWriter(tmp_path / "run")
+    run = RunFolder(tmp_path / "run")
     run.close()
     run.close()  # twice is fine
     with pytest.raises(RunFolderError, match="closed"):
-        run.log_step(*make_step(0))
+        run.trajectory.append(*make_step(0))
     with pytest.raises(RunFolderError, match="closed"):
-        run.log_event("a", "b")
+        run.events.write("a", "b")
+    with pytest.raises(RunFolderError, match="closed"):
+        run.write_summary({})
 
 
 def test_readers_refuse_bad_folders(tmp_path: Path) -> None:
     with pytest.raises(RunFolderError, match="does not exist"):
         read_trajectory(tmp_path / "missing")
-    with RunWriter(tmp_path / "empty"):
+    with RunFolder(tmp_path / "empty"):
         pass
     with pytest.raises(RunFolderError, match="no trajectory parts"):
         read_trajectory(tmp_path / "empty")
@@ -380,12 +398,12 @@ def test_readers_refuse_bad_folders(tmp_path: Path) -> None:
 
 def test_bad_config_leaves_no_folder(tmp_path: Path) -> None:
     with pytest.raises(RunFolderError, match="config"):
-        RunWriter(tmp_path / "run", config={"x": object()})
+        RunFolder(tmp_path / "run", config={"x": object()})
     assert not (tmp_path / "run").exists()
 
 
 def test_import_loads_no_pyarrow() -> None:
-    code = "import sys, mantagrid.logs; print(sorted({'pyarrow'} & set(sys.modules)))"
+    code = "import sys, mantagrid.recording; print(sorted({'pyarrow'} & set(sys.modules)))"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"

@@ -1,0 +1,36 @@
+"""What a user can ask of an experiment run (the ``mantagrid experiment`` options)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from mantagrid.layout import parse_grid
+
+DEFAULT_BACKEND: Literal["fabric"] = "fabric"
+BACKENDS = ("fabric", "sim", "surface")
+"""The backends experiments run on (``sim`` is the fabric's old name)."""
+
+
+class ExperimentOptions(BaseModel):
+    """Options of one experiment run; every experiment reads the ones that concern it."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    quick: bool = Field(False, description="a small subset that runs in minutes")
+    grid: str | None = Field(None, description="only this grid (ROWSxCOLS)")
+    out_dir: Path = Field(Path("runs/experiments"), description="tables, figures, rows, runs")
+    jobs: int = Field(1, ge=1, le=256, description="trials run in parallel processes")
+    show_progress: bool = True
+    mode: Literal["timed", "closed-loop"] | None = Field(None, description="only this mode")
+    backend: Literal["fabric", "sim", "surface"] = DEFAULT_BACKEND
+    extra: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("grid")
+    @classmethod
+    def _grid(cls, value: str | None) -> str | None:
+        if value is not None:
+            parse_grid(value)
+        return value
