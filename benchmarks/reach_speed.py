@@ -20,7 +20,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 from mantagrid.experiments.target_reaching import task_for
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object
-from mantagrid.platform.sim import SimPlatform
+from mantagrid.platform.fabric import FabricPlatform
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
 
 
@@ -39,7 +39,7 @@ def main() -> None:
         start, target = task_for(grid)
         for name in args.objects.split(","):
             for mode in args.modes.split(","):
-                with SimPlatform(layout) as platform:
+                with FabricPlatform(layout) as platform:
                     t1 = time.perf_counter()
                     result = run_reach(
                         platform,

@@ -4,7 +4,7 @@ For 1x1, 2x2, 3x3 and 4x4 modules with one sphere at M0's centre, at the default
 prints physics steps per second and the real-time factor (RTF = simulated s / wall s) of
 
 - a bare ``mj_step`` loop on the platform's model, and
-- the full Platform control loop (``SimPlatform.apply`` at 10 Hz: tracker at 120 Hz,
+- the full Platform control loop (``FabricPlatform.apply`` at 10 Hz: tracker at 120 Hz,
   event scan, observation),
 
 from the same starting state with the same commands (a slow tilt back and forth), and the
@@ -28,7 +28,7 @@ import numpy as np
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object
 from mantagrid.platform.base import PlacedObject, Scene
-from mantagrid.platform.sim import SimPlatform
+from mantagrid.platform.fabric import FabricPlatform
 
 
 def _commands(layout: Layout, k: int) -> np.ndarray:
@@ -39,7 +39,7 @@ def _commands(layout: Layout, k: int) -> np.ndarray:
 
 def bench(grid: str, seconds: float, repeats: int) -> dict[str, float]:
     layout = Layout.from_grid(grid)
-    platform = SimPlatform(layout)
+    platform = FabricPlatform(layout)
     scene = Scene((PlacedObject(get_object("sphere"), *layout.module_center(0)),))
     periods = int(round(seconds / platform.control_period_s))
     commands = [_commands(layout, k) for k in range(periods)]

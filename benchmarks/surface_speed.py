@@ -8,7 +8,7 @@ For three scenes,
 
 prints the real-time factor (RTF = simulated s / wall s of the ``Platform.apply`` loop; the
 reset, which builds the model and settles the scene, is not timed) of ``SurfacePlatform``
-and ``SimPlatform`` side by side under the same commands (a gentle wave travelling along x
+and ``FabricPlatform`` side by side under the same commands (a gentle wave travelling along x
 that keeps every actuator moving, amplitude 0.05 m), the surface's speed-up over the fabric
 (both measured in this run), and how many objects each run reported off the platform (a
 sanity check: a fast scene that drops its objects is no result). Then it prints the targets
@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object, with_name
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
-from mantagrid.platform.sim import SimPlatform
+from mantagrid.platform.fabric import FabricPlatform
 from mantagrid.platform.surface import SurfacePlatform
 
 FloatArray = NDArray[np.float64]
@@ -130,7 +130,7 @@ def make_platform(backend: str, layout: Layout) -> tuple[Platform, float]:
     if backend == SURFACE:
         surface = SurfacePlatform(layout)
         return surface, surface.config.timestep_s
-    fabric = SimPlatform(layout)
+    fabric = FabricPlatform(layout)
     return fabric, fabric.config.timestep_s
 
 

@@ -7,7 +7,6 @@ status 2; nothing prints a traceback for bad input.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -104,35 +103,6 @@ def objects(as_json: JsonOption = False) -> None:
         "box:size=0.05,mass_g=40, cylinder:radius=0.02,height=0.1,mass=0.05,lying=true, "
         "or a YAML file."
     )
-
-
-@app.command()
-def model(
-    grid: GridOption = "2x2",
-    pitch: PitchOption = 0.5,
-    obj: Annotated[
-        list[str] | None, typer.Option("--object", help="object name or spec; repeatable")
-    ] = None,
-    xml: Annotated[Path | None, typer.Option("--xml", help="also write the model as MJCF")] = None,
-    as_json: JsonOption = False,
-) -> None:
-    """Build the MuJoCo model of a platform and print its size counts."""
-    from mantagrid.layout import Layout
-    from mantagrid.objects import resolve_object, with_name
-    from mantagrid.platform import sim
-
-    lay = Layout.from_grid(grid, pitch_m=pitch)
-    specs = [resolve_object(text) for text in (obj or [])]
-    specs = [with_name(s, f"{s.name}{i}") if len(specs) > 1 else s for i, s in enumerate(specs)]
-    spec, _ = sim.build_spec(lay, sim.SimConfig(), specs)
-    built = sim.build_model(lay, sim.SimConfig(), specs)
-    if xml is not None:
-        xml.write_text(spec.to_xml())
-    sizes = built.sizes
-    if as_json:
-        print_json({"grid": lay.grid, **sizes})
-    else:
-        typer.echo(", ".join(f"{k}={v}" for k, v in sizes.items()))
 
 
 register_all(app)

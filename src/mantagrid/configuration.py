@@ -14,11 +14,30 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError
 
 from mantagrid.errors import ConfigError
 
 Model = TypeVar("Model", bound=BaseModel)
+
+
+class ConfigModel(BaseModel):
+    """Base of the configs a user writes: unknown keys refused, values frozen, numbers
+    finite, and a bad
+    value raised as :class:`~mantagrid.errors.ConfigError` naming the key (also when the
+    model is built in Python, not read from a file)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise ConfigKeysError(type(self).__name__, validation_problems(exc)) from None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for a run folder's config."""
+        return self.model_dump(mode="json")
 
 
 def location(loc: tuple[int | str, ...]) -> str:
@@ -32,17 +51,40 @@ def location(loc: tuple[int | str, ...]) -> str:
     return text
 
 
-def describe_validation_error(error: ValidationError, source: str) -> str:
-    """``source: key: problem; other.key: problem``."""
-    lines = []
+class ConfigKeysError(ConfigError):
+    """A config model refused its values: ``problems`` holds (key, problem) pairs."""
+
+    def __init__(self, source: str, problems: list[tuple[str, str]]) -> None:
+        self.problems = problems
+        super().__init__(f"{source}: " + "; ".join(_join(k, m) for k, m in problems))
+
+
+def _join(key: str, message: str) -> str:
+    return f"{key}: {message}" if key else message
+
+
+def validation_problems(error: ValidationError) -> list[tuple[str, str]]:
+    """(key, problem) for every error; a nested config model's own problems are kept, with
+    the outer key in front."""
+    problems: list[tuple[str, str]] = []
     for item in error.errors(include_url=False):
         loc = tuple(p for p in item["loc"] if not str(p).startswith("function-"))
+        where = location(loc)
+        inner = item.get("ctx", {}).get("error")
+        if isinstance(inner, ConfigKeysError):
+            for key, message in inner.problems:
+                problems.append((".".join(p for p in (where, key) if p), message))
+            continue
         message = str(item["msg"]).removeprefix("Value error, ")
         if item["type"] == "extra_forbidden":
             message = "unknown key (misspelt, or in the wrong section?)"
-        where = location(loc)
-        lines.append(f"{where}: {message}" if where else message)
-    return f"{source}: " + "; ".join(lines)
+        problems.append((where, message))
+    return problems
+
+
+def describe_validation_error(error: ValidationError, source: str) -> str:
+    """``source: key: problem; other.key: problem``."""
+    return f"{source}: " + "; ".join(_join(k, m) for k, m in validation_problems(error))
 
 
 def validate(
@@ -58,6 +100,8 @@ def validate(
         return model.model_validate(dict(data))
     except ValidationError as exc:
         raise error(describe_validation_error(exc, source)) from None
+    except ConfigKeysError as exc:  # a ConfigModel built through its __init__
+        raise error(f"{source}: " + "; ".join(_join(k, m) for k, m in exc.problems)) from None
 
 
 def read_text(path: str | Path, what: str, error: type[ConfigError] = ConfigError) -> str:

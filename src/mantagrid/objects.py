@@ -20,8 +20,11 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
+from pydantic import Field, field_validator
+
+from mantagrid.configuration import ConfigModel, read_yaml, validate
 from mantagrid.errors import ObjectSpecError, UnknownObjectError
 
 SHAPES = ("sphere", "box", "cylinder", "ellipsoid")
@@ -203,131 +206,171 @@ _SIZE_KEYS = {
 _COMMON_KEYS = {"mass", "mass_g", "friction", "name", "description"}
 
 
-def _number(key: str, value: Any) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ObjectSpecError(f"bad value for {key}: {value!r} is not a number") from None
-    if not math.isfinite(number):
-        raise ObjectSpecError(f"bad value for {key}: {value!r} is not finite")
-    return number
+class ObjectKeys(ConfigModel):
+    """The keys of a custom object (a spec string's ``key=value`` pairs or a YAML mapping);
+    which size keys a shape takes is checked by :func:`object_from_mapping`."""
+
+    shape: Literal["sphere", "box", "cylinder", "ellipsoid"] | None = None
+    name: str | None = None
+    description: str | None = None
+    mass: float | None = Field(None, description="kg")
+    mass_g: float | None = Field(None, description="g")
+    friction: tuple[float, ...] | None = Field(
+        None, description="sliding, or sliding torsional rolling"
+    )
+    radius: float | None = None
+    diameter: float | None = None
+    height: float | None = None
+    length: float | None = None
+    lying: bool | None = None
+    size: float | None = Field(None, description="a cube's edge")
+    sx: float | None = None
+    sy: float | None = None
+    sz: float | None = None
+    rx: float | None = None
+    ry: float | None = None
+    rz: float | None = None
+    dx: float | None = None
+    dy: float | None = None
+    dz: float | None = None
+
+    @field_validator("shape", mode="before")
+    @classmethod
+    def _lower(cls, value: Any) -> Any:
+        return value.strip().lower() if isinstance(value, str) else value
+
+    @field_validator("friction", mode="before")
+    @classmethod
+    def _friction(cls, value: Any) -> Any:
+        parts = value if isinstance(value, (list, tuple)) else str(value).replace(";", " ").split()
+        if len(parts) not in (1, 3):
+            raise ValueError("takes one value (sliding) or three")
+        return parts
 
 
-def _boolean(key: str, value: Any) -> bool:
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip().lower()
-    if text in {"1", "true", "yes", "on"}:
-        return True
-    if text in {"0", "false", "no", "off"}:
-        return False
-    raise ObjectSpecError(f"bad value for {key}: {value!r} is not true/false")
+def _half(value: float | None) -> float | None:
+    return None if value is None else value / 2
 
 
-def object_from_mapping(values: Mapping[str, Any], base: ObjectSpec | None = None) -> ObjectSpec:
-    """Build an object from keys (see module docs), optionally overriding a catalogue entry."""
-    shape = str(values.get("shape", base.shape if base else "")).strip().lower()
+def _sphere_size(keys: ObjectKeys, size: list[float] | None) -> list[float]:
+    radius = keys.radius if keys.radius is not None else _half(keys.diameter)
+    if radius is not None:
+        return [radius]
+    if size is None:
+        raise ObjectSpecError("a custom sphere needs radius or diameter")
+    return size
+
+
+def _box_size(keys: ObjectKeys, size: list[float] | None) -> list[float]:
+    if keys.size is not None:
+        size = [keys.size / 2] * 3
+    edges = (keys.sx, keys.sy, keys.sz)
+    if size is None:
+        if any(edge is None for edge in edges):
+            raise ObjectSpecError("a custom box needs size, or all of sx, sy, sz")
+        size = [0.0, 0.0, 0.0]
+    for i, edge in enumerate(edges):
+        if edge is not None:
+            size[i] = edge / 2
+    return size
+
+
+def _cylinder_size(keys: ObjectKeys, size: list[float] | None) -> list[float]:
+    radius = keys.radius if keys.radius is not None else _half(keys.diameter)
+    half_length = _half(keys.height if keys.height is not None else keys.length)
+    if size is None and radius is None:
+        raise ObjectSpecError("a custom cylinder needs radius or diameter")
+    if size is None and half_length is None:
+        raise ObjectSpecError("a custom cylinder needs height or length")
+    current = size or [0.0, 0.0]
+    return [
+        radius if radius is not None else current[0],
+        half_length if half_length is not None else current[1],
+    ]
+
+
+def _ellipsoid_size(keys: ObjectKeys, size: list[float] | None) -> list[float]:
+    axes: list[float | None] = list(size) if size is not None else [None, None, None]
+    for i, (radius, diameter) in enumerate(
+        ((keys.rx, keys.dx), (keys.ry, keys.dy), (keys.rz, keys.dz))
+    ):
+        if radius is not None:
+            axes[i] = radius
+        elif diameter is not None:
+            axes[i] = diameter / 2
+    if any(v is None for v in axes):
+        raise ObjectSpecError("a custom ellipsoid needs rx, ry, rz (or dx, dy, dz)")
+    return [float(v) for v in axes if v is not None]
+
+
+_SIZES = {
+    "sphere": _sphere_size,
+    "box": _box_size,
+    "cylinder": _cylinder_size,
+    "ellipsoid": _ellipsoid_size,
+}
+
+
+def _mass(keys: ObjectKeys, base: ObjectSpec | None, shape: str) -> float:
+    if keys.mass is not None and keys.mass_g is not None:
+        raise ObjectSpecError("give mass (kg) or mass_g (g), not both")
+    if keys.mass is not None:
+        return keys.mass
+    if keys.mass_g is not None:
+        return keys.mass_g / 1000
+    if base is not None:
+        return base.mass_kg
+    raise ObjectSpecError(f"a custom {shape} needs mass (kg) or mass_g (g)")
+
+
+def _friction(keys: ObjectKeys, base: ObjectSpec | None) -> tuple[float, float, float]:
+    friction = base.friction if base is not None else DEFAULT_FRICTION
+    if keys.friction is None:
+        return friction
+    if len(keys.friction) == 1:
+        return (keys.friction[0], friction[1], friction[2])
+    return (keys.friction[0], keys.friction[1], keys.friction[2])
+
+
+def _description(keys: ObjectKeys, base: ObjectSpec | None, shape: str, changed: bool) -> str:
+    if keys.description is not None:
+        return keys.description
+    if base is not None and not changed:
+        return base.description
+    if base is not None:
+        return f"custom {shape} based on the catalogue's {base.name}"
+    return f"custom {shape}"
+
+
+def object_from_mapping(
+    values: Mapping[str, Any], base: ObjectSpec | None = None, source: str = "object"
+) -> ObjectSpec:
+    """Build an object from keys (see module docs), optionally overriding a catalogue entry;
+    errors start with ``source``."""
+    keys = validate(ObjectKeys, values, source, ObjectSpecError)
+    shape = keys.shape or (base.shape if base is not None else "")
     if shape not in SHAPES:
         raise ObjectSpecError(f"unknown shape {shape!r}: allowed {', '.join(SHAPES)}")
+    given = set(keys.model_fields_set)
     allowed = _SIZE_KEYS[shape] | _COMMON_KEYS | {"shape"}
-    unknown = sorted(set(values) - allowed)
+    unknown = sorted(given - allowed)
     if unknown:
         raise ObjectSpecError(
             f"unknown key(s) {', '.join(unknown)} for a {shape}: "
             f"allowed {', '.join(sorted(allowed))}"
         )
-    keys = {k: v for k, v in values.items() if k not in {"shape", "name", "description"}}
-    num = {k: _number(k, v) for k, v in keys.items() if k not in {"lying", "friction"}}
     size = list(base.size) if base is not None and base.shape == shape else None
-    lying = base.lying if base is not None else False
-
-    def need(*alternatives: str) -> None:
-        if size is None and not any(k in num for k in alternatives):
-            raise ObjectSpecError(f"a custom {shape} needs {' or '.join(alternatives)}")
-
-    if shape == "sphere":
-        need("radius", "diameter")
-        radius = num.get("radius", num["diameter"] / 2 if "diameter" in num else None)
-        size = [radius] if radius is not None else size
-    elif shape == "box":
-        if size is None and all(k in num for k in ("sx", "sy", "sz")):
-            size = [num["sx"] / 2, num["sy"] / 2, num["sz"] / 2]
-        if "size" in num:
-            size = [num["size"] / 2] * 3
-        for i, key in enumerate(("sx", "sy", "sz")):
-            if key in num:
-                if size is None:
-                    raise ObjectSpecError("a custom box needs size, or all of sx, sy, sz")
-                size[i] = num[key] / 2
-        if size is None:
-            if all(k in num for k in ("sx", "sy", "sz")):
-                size = [num["sx"] / 2, num["sy"] / 2, num["sz"] / 2]
-            else:
-                raise ObjectSpecError("a custom box needs size, or all of sx, sy, sz")
-    elif shape == "cylinder":
-        need("radius", "diameter")
-        need("height", "length")
-        cur = size or [0.0, 0.0]
-        if "radius" in num or "diameter" in num:
-            cur[0] = num.get("radius", num.get("diameter", 0.0) / 2)
-        if "height" in num or "length" in num:
-            cur[1] = num.get("height", num.get("length", 0.0)) / 2
-        size = cur
-        if "lying" in keys:
-            lying = _boolean("lying", keys["lying"])
-    else:
-        axes: list[float | None] = list(size) if size is not None else [None, None, None]
-        for i, axis in enumerate("xyz"):
-            if f"r{axis}" in num:
-                axes[i] = num[f"r{axis}"]
-            elif f"d{axis}" in num:
-                axes[i] = num[f"d{axis}"] / 2
-        if any(v is None for v in axes):
-            raise ObjectSpecError("a custom ellipsoid needs rx, ry, rz (or dx, dy, dz)")
-        size = [float(v) for v in axes if v is not None]
-    if size is None:
-        raise ObjectSpecError(f"a custom {shape} needs its size")
-
-    if "mass" in num and "mass_g" in num:
-        raise ObjectSpecError("give mass (kg) or mass_g (g), not both")
-    if "mass" in num:
-        mass = num["mass"]
-    elif "mass_g" in num:
-        mass = num["mass_g"] / 1000
-    elif base is not None:
-        mass = base.mass_kg
-    else:
-        raise ObjectSpecError(f"a custom {shape} needs mass (kg) or mass_g (g)")
-
-    friction = base.friction if base is not None else DEFAULT_FRICTION
-    if "friction" in keys:
-        raw = keys["friction"]
-        parts = raw if isinstance(raw, (list, tuple)) else str(raw).replace(";", " ").split()
-        values_f = [_number("friction", p) for p in parts]
-        if len(values_f) == 1:
-            friction = (values_f[0], friction[1], friction[2])
-        elif len(values_f) == 3:
-            friction = (values_f[0], values_f[1], values_f[2])
-        else:
-            raise ObjectSpecError("friction takes one value (sliding) or three")
+    lying = keys.lying if keys.lying is not None else (base.lying if base is not None else False)
+    changed = bool(given - {"shape", "name", "description"})
     default_name = base.name if base is not None else shape
-    name = str(values.get("name", default_name)).strip()
-    if "description" in values:
-        description = str(values["description"])
-    elif base is not None and not keys:
-        description = base.description
-    elif base is not None:
-        description = f"custom {shape} based on the catalogue's {base.name}"
-    else:
-        description = f"custom {shape}"
     return ObjectSpec(
-        name=name,
+        name=(keys.name if keys.name is not None else default_name).strip(),
         shape=shape,
-        size=tuple(float(v) for v in size if v is not None),
-        mass_kg=mass,
+        size=tuple(float(v) for v in _SIZES[shape](keys, size)),
+        mass_kg=_mass(keys, base, shape),
         lying=lying,
-        friction=friction,
-        description=description,
+        friction=_friction(keys, base),
+        description=_description(keys, base, shape, changed),
     )
 
 
@@ -346,17 +389,20 @@ def parse_object(text: str) -> ObjectSpec:
                 raise ObjectSpecError(
                     f"malformed object spec {text!r}: expected NAME:key=value,key=value"
                 )
-            values[key.strip().lower()] = value.strip()
+            key = key.strip().lower()
+            if key in values:
+                raise ObjectSpecError(f"malformed object spec {text!r}: {key} is given twice")
+            values[key] = value.strip()
     elif ":" in text:
         raise ObjectSpecError(f"malformed object spec {text!r}: nothing after ':'")
     key = ALIASES.get(name, name)
     if key in CATALOGUE:
         base = CATALOGUE[key]
-        return base if not values else object_from_mapping(values, base=base)
+        return base if not values else object_from_mapping(values, base, f"object spec {text!r}")
     if name in SHAPES:
         if not values:
             raise ObjectSpecError(f"a custom {name} needs its size and mass, e.g. {name}:...")
-        return object_from_mapping({"shape": name, **values})
+        return object_from_mapping({"shape": name, **values}, None, f"object spec {text!r}")
     raise UnknownObjectError(
         f"unknown object {name!r}: known objects are {', '.join(CATALOGUE)}; "
         f"custom shapes are {', '.join(SHAPES)} (e.g. sphere:radius=0.03,mass=0.06)"
@@ -369,15 +415,10 @@ def load_objects(path: str | Path) -> list[ObjectSpec]:
     Each mapping has ``shape`` (or ``base``: a catalogue name to start from) and the keys of a
     spec string, for example ``{name: big-ball, shape: sphere, radius: 0.04, mass_g: 80}``.
     """
-    import yaml
-
     file = Path(path)
-    try:
-        data = yaml.safe_load(file.read_text())
-    except FileNotFoundError:
-        raise ObjectSpecError(f"object file {file} does not exist") from None
-    except yaml.YAMLError as err:
-        raise ObjectSpecError(f"object file {file} is not valid YAML: {err}") from None
+    if not file.exists():
+        raise ObjectSpecError(f"object file {file} does not exist")
+    data = read_yaml(file, "object file", ObjectSpecError)
     if data is None:
         return []
     entries = data if isinstance(data, list) else [data]

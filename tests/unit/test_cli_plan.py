@@ -20,7 +20,7 @@ runner = CliRunner()
 CROSSING = [
     {"object": "egg", "start": [-0.5, 0.5], "target": [0.5, -0.5]},
     {"object": "cube", "start": [0.5, -0.5], "target": [-0.5, 0.5]},
-    {"object": "rock", "start": [0.0, 0.0], "parked": True},
+    {"object": "sphere", "name": "rock", "start": [0.0, 0.0], "parked": True},
 ]
 
 
@@ -65,8 +65,8 @@ def test_policy_option_and_table(tmp_path: Path) -> None:
 
 def test_follow_flag(tmp_path: Path) -> None:
     queue = [
-        {"object": "a", "start": [-0.75, 0.0], "target": [-0.25, 0.0]},
-        {"object": "b", "start": [-0.25, 0.0], "target": [0.25, 0.0]},
+        {"object": "sphere", "name": "a", "start": [-0.75, 0.0], "target": [-0.25, 0.0]},
+        {"object": "sphere", "name": "b", "start": [-0.25, 0.0], "target": [0.25, 0.0]},
     ]
     path = write(tmp_path, queue)
     base = ["--grid", "1x4", "--tasks", str(path), "--json"]
@@ -78,38 +78,54 @@ def test_follow_flag(tmp_path: Path) -> None:
     ("data", "error", "needle"),
     [
         ("[{", ConfigError, "not valid JSON"),
-        ({"object": "a"}, ConfigError, "expected a JSON list"),
-        ([42], ConfigError, "entry 0: expected an object"),
-        ([{"start": [0, 0], "target": [0, 0]}], ConfigError, 'entry 0: "object"'),
-        ([{"object": "a", "target": [0, 0]}], ConfigError, r"entry 0 \('a'\): \"start\""),
-        ([{"object": "a", "start": [0, 0]}], ConfigError, r"'a'\): \"target\" is missing"),
+        ({"object": "a"}, ConfigError, "expected a non-empty JSON list"),
+        ([42], ConfigError, "entry 0: expected a mapping"),
+        ([{"start": [0, 0], "target": [0, 0]}], ConfigError, "entry 0: object: Field required"),
         (
-            [
-                {"object": "a", "start": [0.1, 0.1], "target": [0, 0]},
-                {"object": "b", "start": 3, "target": [0, 0]},
-            ],
+            [{"object": "sphere", "name": "a", "target": [0, 0]}],
             ConfigError,
-            r"entry 1 \('b'\): \"start\" must be \[x, y\]",
+            r"entry 0 \('a'\): start: Field required",
         ),
         (
-            [{"object": "a", "start": [0, 0], "target": [0, 0], "colour": "red"}],
+            [{"object": "sphere", "name": "a", "start": [0, 0]}],
+            ConfigError,
+            r"'a'\): target is missing",
+        ),
+        (
+            [
+                {"object": "sphere", "name": "a", "start": [0.1, 0.1], "target": [0, 0]},
+                {"object": "sphere", "name": "b", "start": 3, "target": [0, 0]},
+            ],
+            ConfigError,
+            r"entry 1 \('b'\): start: must be \[x, y\]",
+        ),
+        (
+            [{"object": "sphere", "name": "a", "start": [0, 0], "target": [0, 0], "colour": "red"}],
             ConfigError,
             "unknown key",
         ),
         (
-            [{"object": "a", "start": [0, 0], "target": [9, 0]}],
+            [{"object": "sphere", "name": "a", "start": [0, 0], "target": [9, 0]}],
             PlanRequestError,
-            "object 'a': target is outside the grid",
+            r"entry 0 \('a'\): target \(9, 0\) is outside the 3x3 workspace",
         ),
         (
-            [{"object": "p", "start": [0, 0], "target": [0.5, 0.5], "parked": True}],
+            [
+                {
+                    "object": "sphere",
+                    "name": "p",
+                    "start": [0, 0],
+                    "target": [0.5, 0.5],
+                    "parked": True,
+                }
+            ],
             PlanRequestError,
             "parked object starts in M4 but its target is in M2",
         ),
         (
             [
-                {"object": "a", "start": [-0.5, 0.5], "target": [0, 0]},
-                {"object": "b", "start": [0.5, 0.5], "target": [0.1, 0.1]},
+                {"object": "sphere", "name": "a", "start": [-0.5, 0.5], "target": [0, 0]},
+                {"object": "sphere", "name": "b", "start": [0.5, 0.5], "target": [0.1, 0.1]},
             ],
             PlanRequestError,
             "'a' and 'b' both target M4",
@@ -137,8 +153,8 @@ def test_missing_file_and_bad_policy(tmp_path: Path) -> None:
 
 def test_infeasible_request_is_an_error(tmp_path: Path) -> None:
     swap = [
-        {"object": "a", "start": [-0.5, 0.0], "target": [0.5, 0.0]},
-        {"object": "b", "start": [0.5, 0.0], "target": [-0.5, 0.0]},
+        {"object": "sphere", "name": "a", "start": [-0.5, 0.0], "target": [0.5, 0.0]},
+        {"object": "sphere", "name": "b", "start": [0.5, 0.0], "target": [-0.5, 0.0]},
     ]
     result = invoke("--grid", "1x3", "--tasks", str(write(tmp_path, swap)))
     assert isinstance(result.exception, InfeasiblePlanError)
@@ -148,11 +164,12 @@ def test_infeasible_request_is_an_error(tmp_path: Path) -> None:
 def test_errors_print_as_one_line(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    path = write(tmp_path, [{"object": "a", "start": [0, 0], "target": [9, 9]}])
+    path = write(tmp_path, [{"object": "sphere", "name": "a", "start": [0, 0], "target": [9, 9]}])
     monkeypatch.setattr(sys, "argv", ["mantagrid", "plan", "--grid", "2x2", "--tasks", str(path)])
     with pytest.raises(SystemExit) as exit_info:
         main()
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: object 'a': target is outside the grid")
+    assert err.startswith("error: tasks file ")
+    assert "entry 0 ('a'): target (9, 9) is outside the 2x2 workspace" in err
     assert err.count("\n") == 1

@@ -100,8 +100,11 @@ def test_task_file_names_repeated_objects(tmp_path: Path) -> None:
     ("data", "needle"),
     [
         ([], "non-empty"),
-        ([{"object": "sphere", "start": [0, 0]}], "task 0: 'target'"),
-        ([{"object": "banana", "start": [0, 0], "target": [0, 0]}], "task 0: unknown object"),
+        ([{"object": "sphere", "start": [0, 0]}], r"entry 0 \('sphere'\): target is missing"),
+        (
+            [{"object": "banana", "start": [0, 0], "target": [0, 0]}],
+            r"entry 0 \('banana'\): object: unknown object",
+        ),
         ([{"object": "sphere", "start": [5, 0], "target": [0, 0]}], "outside the 3x3"),
         ([{"object": "sphere", "start": [0, 0], "target": [0, 0], "colour": 1}], "unknown key"),
         (

@@ -115,7 +115,7 @@ def test_retry_escalation_is_bounded_and_monotone(
     policy = RetryPolicy(
         max_retries=retries, h_growth=h_growth, t_growth=t_growth, h_max_m=0.2, t_raise_max_s=3
     )
-    schedules = retry_schedules(PassingSchedule(h, t), policy)
+    schedules = retry_schedules(PassingSchedule(h_raise_m=h, t_raise_s=t), policy)
     assert len(schedules) == retries + 1
     for a, b in itertools.pairwise(schedules):
         assert a.h_raise_m <= b.h_raise_m <= max(0.2, h)
@@ -124,7 +124,7 @@ def test_retry_escalation_is_bounded_and_monotone(
 
 def test_escalate_grows_then_caps() -> None:
     policy = RetryPolicy(h_growth=2.0, t_growth=2.0, h_max_m=0.15, t_raise_max_s=2.0)
-    s = escalate(PassingSchedule(0.1, 0.8), policy)
+    s = escalate(PassingSchedule(h_raise_m=0.1, t_raise_s=0.8), policy)
     assert (s.h_raise_m, s.t_raise_s) == (0.15, 1.6)
     s = escalate(s, policy)
     assert (s.h_raise_m, s.t_raise_s) == (0.15, 2.0)

@@ -18,7 +18,7 @@ from mantagrid.control.position import (
     plane_normal,
     tilt_commands,
 )
-from mantagrid.errors import ControlError
+from mantagrid.errors import ConfigError
 from mantagrid.layout import Layout
 from mantagrid.objects import CATALOGUE
 
@@ -198,7 +198,7 @@ def test_every_catalogue_object_has_default_gains() -> None:
     [{"kp": -1.0}, {"ki": math.nan}, {"max_tilt_rad": 0.0}, {"max_tilt_rad": 2.0}],
 )
 def test_bad_gains_are_refused(kwargs: dict[str, float]) -> None:
-    with pytest.raises(ControlError):
+    with pytest.raises(ConfigError, match=next(iter(kwargs))):
         PositionGains(**kwargs)
 
 

@@ -70,7 +70,13 @@ def test_stale_tracking_holds_level_then_fails() -> None:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"mode": "fast"}, {"direction": "up"}, {"threshold_m": 0.0}, {"max_replans": -1}],
+    [
+        {"mode": "fast"},
+        {"direction": "up"},
+        {"success": {"threshold_m": 0.0}},
+        {"max_replans": -1},
+        {"threshold": 0.03},
+    ],
 )
 def test_bad_reach_config(kwargs: dict[str, object]) -> None:
     with pytest.raises(ConfigError):

@@ -13,6 +13,7 @@ import importlib
 import typer
 
 COMMAND_MODULES: tuple[str, ...] = (
+    "model",
     "reach",
     "run",
     "experiment",

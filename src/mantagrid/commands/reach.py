@@ -21,7 +21,7 @@ TimeoutOption = Annotated[float, typer.Option("--timeout-s", help="give up after
 RunsOption = Annotated[Path, typer.Option("--runs-dir", help="where run folders go")]
 VideoOption = Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")]
 BackendOption = Annotated[
-    str, typer.Option("--backend", help="fabric (or sim), surface, mock, or hardware")
+    str, typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware")
 ]
 ConfigOption = Annotated[
     Path | None,
@@ -52,7 +52,7 @@ def _run(
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
     from mantagrid.platform.registry import create_platform
-    from mantagrid.runtime.reach import ReachConfig, ReachTask
+    from mantagrid.runtime.reach import ReachConfig, ReachTask, SuccessCriteria
     from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
 
     layout = Layout.from_grid(grid)
@@ -72,10 +72,10 @@ def _run(
         except PointOutsideError as err:
             raise PointOutsideError(f"--{what}: {err}") from None
     reach_config = ReachConfig(
-        mode=mode,  # type: ignore[arg-type]  # validated by ReachConfig
-        direction=direction,  # type: ignore[arg-type]
+        mode=mode,
+        direction=direction,
         timeout_s=timeout_s,
-        threshold_m=threshold_m,
+        success=SuccessCriteria(threshold_m=threshold_m),
     )
     options = ReachJobOptions(
         task=ReachTask(spec, start_xy, target_xy),
@@ -148,7 +148,7 @@ def register(app: typer.Typer) -> None:
         runs_dir: RunsOption = Path("runs"),
         video: VideoOption = False,
         as_json: JsonOption = False,
-        backend: BackendOption = "sim",
+        backend: BackendOption = "fabric",
         config: ConfigOption = None,
     ) -> None:
         """Move one object to a target point: route, pass hop by hop, position control."""
@@ -199,7 +199,7 @@ def register(app: typer.Typer) -> None:
             runs_dir=runs_dir,
             video=video,
             as_json=as_json,
-            backend="sim",
+            backend="fabric",
             config=None,
             name="demo",
             default_target=True,

@@ -25,8 +25,8 @@ def register(app: typer.Typer) -> None:
         timeout_s: Annotated[float, typer.Option("--timeout-s")] = 120.0,
         runs_dir: Annotated[Path, typer.Option("--runs-dir")] = Path("runs"),
         backend: Annotated[
-            str, typer.Option("--backend", help="fabric (or sim), surface, mock or hardware")
-        ] = "sim",
+            str, typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware")
+        ] = "fabric",
         config: Annotated[Path | None, typer.Option("--config")] = None,
         as_json: JsonOption = False,
     ) -> None:
@@ -41,7 +41,7 @@ def register(app: typer.Typer) -> None:
         layout = Layout.from_grid(grid)
         object_tasks = load_tasks(tasks, layout)
         SeparationPolicy.parse(policy)  # a bad policy fails before the platform is built
-        reach_config = ReachConfig(mode=mode, timeout_s=timeout_s)  # type: ignore[arg-type]
+        reach_config = ReachConfig(mode=mode, timeout_s=timeout_s)
         options = MultiJobOptions(
             tasks=object_tasks,
             config=reach_config,

@@ -35,10 +35,10 @@ def calibrate(
     as_json: JsonOption = False,
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""
+    from mantagrid.calibration.surface import calibrate as run_calibration
+    from mantagrid.calibration.surface import calibration_figure
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
-    from mantagrid.platform.surface.calibrate import calibrate as run_calibration
-    from mantagrid.platform.surface.calibrate import calibration_figure
     from mantagrid.surface.fit import ShapeSearch
     from mantagrid.surface.params import save_params
 

@@ -27,35 +27,24 @@ Retries: when an attempt leaves the object in ``src``, :func:`escalate` grows ``
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import Field
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.errors import ConfigError, LayoutError
 from mantagrid.layout import Layout
 
 
-@dataclass(frozen=True)
-class PassingSchedule:
+class PassingSchedule(ConfigModel):
     """Timing of one open-loop ("timed") transfer."""
 
-    h_raise_m: float
-    t_raise_s: float
-    t_settle_s: float = 2.0
-
-    def __post_init__(self) -> None:
-        for name, value, low, high in (
-            ("h_raise_m", self.h_raise_m, 0.0, 1.0),
-            ("t_raise_s", self.t_raise_s, 0.0, 30.0),
-            ("t_settle_s", self.t_settle_s, 0.0, 60.0),
-        ):
-            if not (math.isfinite(value) and low <= value <= high) or (
-                name != "t_settle_s" and value == 0.0
-            ):
-                raise ConfigError(f"passing {name}={value!r} out of range ({low}, {high}]")
+    h_raise_m: float = Field(gt=0.0, le=1.0, description="how far the slope is raised (m)")
+    t_raise_s: float = Field(gt=0.0, le=30.0, description="how long it is held (s)")
+    t_settle_s: float = Field(2.0, ge=0.0, le=60.0, description="level hold afterwards (s)")
 
 
 PassDirection = Literal["center", "left", "right"]
@@ -157,31 +146,23 @@ def timed_schedule_for(object_name: str) -> PassingSchedule:
     return TIMED_SCHEDULES.get(object_name, TIMED_SCHEDULES["sphere"])
 
 
-@dataclass(frozen=True)
-class RetryPolicy:
+class RetryPolicy(ConfigModel):
     """How a failed pass is retried: bounded count, multiplicative growth, caps."""
 
-    max_retries: int = 3
-    h_growth: float = 1.3
-    t_growth: float = 1.25
-    h_max_m: float = 0.2
-    t_raise_max_s: float = 3.0
-
-    def __post_init__(self) -> None:
-        if not 0 <= self.max_retries <= 20:
-            raise ConfigError(f"max_retries={self.max_retries!r} must be in 0..20")
-        if not (self.h_growth >= 1.0 and self.t_growth >= 1.0):
-            raise ConfigError("retry growth factors must be >= 1 (a retry never weakens a pass)")
-        if not (0.0 < self.h_max_m <= 1.0 and 0.0 < self.t_raise_max_s <= 30.0):
-            raise ConfigError("retry caps h_max_m and t_raise_max_s must be positive")
+    max_retries: int = Field(3, ge=0, le=20)
+    h_growth: float = Field(1.3, ge=1.0, le=10.0, description=">= 1: a retry never weakens")
+    t_growth: float = Field(1.25, ge=1.0, le=10.0)
+    h_max_m: float = Field(0.2, gt=0.0, le=1.0)
+    t_raise_max_s: float = Field(3.0, gt=0.0, le=30.0)
 
 
 def escalate(schedule: PassingSchedule, policy: RetryPolicy) -> PassingSchedule:
     """The schedule of the next attempt: ``h_raise`` and ``t_raise`` grown, then capped."""
-    return replace(
-        schedule,
-        h_raise_m=min(schedule.h_raise_m * policy.h_growth, policy.h_max_m),
-        t_raise_s=min(schedule.t_raise_s * policy.t_growth, policy.t_raise_max_s),
+    return schedule.model_copy(
+        update={
+            "h_raise_m": min(schedule.h_raise_m * policy.h_growth, policy.h_max_m),
+            "t_raise_s": min(schedule.t_raise_s * policy.t_growth, policy.t_raise_max_s),
+        }
     )
 
 

@@ -36,7 +36,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
+from pydantic import Field
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.errors import ControlError
 from mantagrid.layout import Layout
 
@@ -44,51 +46,24 @@ Z0_M = 1.5
 """The paper's reference height of the plane."""
 
 
-@dataclass(frozen=True)
-class PositionGains:
+class PositionGains(ConfigModel):
     """PID gains and limits of the position controller for one object class.
 
     Units: ``kp`` rad per metre of error, ``ki`` rad per metre·second, ``kd`` rad per metre/s.
     """
 
-    kp: float = 1.2
-    ki: float = 0.6
-    kd: float = 0.8
-    max_tilt_rad: float = math.radians(20.0)
-    integral_limit_rad: float = math.radians(15.0)
-    derivative_filter_s: float = 0.05
-    dither_m: float = 0.002
-    """α: amplitude of the uniform dither added to every command."""
-    max_tilt_rate_rad_s: float = math.radians(60.0)
-    """Slew limit of each tilt angle, so a breakaway does not meet a sudden steep slope."""
-
-    def __post_init__(self) -> None:
-        for name in (
-            "kp",
-            "ki",
-            "kd",
-            "integral_limit_rad",
-            "derivative_filter_s",
-            "dither_m",
-            "max_tilt_rate_rad_s",
-        ):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ControlError(f"position gain {name}={value!r} must be finite and >= 0")
-        if not (math.isfinite(self.max_tilt_rad) and 0.0 < self.max_tilt_rad < math.pi / 2):
-            raise ControlError(f"max_tilt_rad={self.max_tilt_rad!r} must be in (0, pi/2) radians")
-
-    def to_dict(self) -> dict[str, float]:
-        return {
-            "kp": self.kp,
-            "ki": self.ki,
-            "kd": self.kd,
-            "max_tilt_rad": self.max_tilt_rad,
-            "integral_limit_rad": self.integral_limit_rad,
-            "derivative_filter_s": self.derivative_filter_s,
-            "dither_m": self.dither_m,
-            "max_tilt_rate_rad_s": self.max_tilt_rate_rad_s,
-        }
+    kp: float = Field(1.2, ge=0.0)
+    ki: float = Field(0.6, ge=0.0)
+    kd: float = Field(0.8, ge=0.0)
+    max_tilt_rad: float = Field(math.radians(20.0), gt=0.0, lt=math.pi / 2)
+    integral_limit_rad: float = Field(math.radians(15.0), ge=0.0)
+    derivative_filter_s: float = Field(0.05, ge=0.0)
+    dither_m: float = Field(0.002, ge=0.0, description="α: amplitude of the uniform dither")
+    max_tilt_rate_rad_s: float = Field(
+        math.radians(60.0),
+        ge=0.0,
+        description="slew limit of each tilt angle: a breakaway meets no sudden steep slope",
+    )
 
 
 # Defaults per object class, tuned on the simulated 2x2 fabric (docs/control.md). Objects that

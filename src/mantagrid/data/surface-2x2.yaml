@@ -48,7 +48,7 @@ object_friction:
   - 0.002
 provenance:
   made_by: mantagrid 0.3.0 `mantagrid surface calibrate --grid 2x2`
-  reference: the MuJoCo fabric backend (SimPlatform, default SimConfig)
+  reference: the MuJoCo fabric backend (FabricPlatform, default config; then called SimPlatform)
   grid: 2x2
   seed: 0
   shape_samples:

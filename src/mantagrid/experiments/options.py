@@ -25,8 +25,13 @@ class ExperimentOptions(BaseModel):
     jobs: int = Field(1, ge=1, le=256, description="trials run in parallel processes")
     show_progress: bool = True
     mode: Literal["timed", "closed-loop"] | None = Field(None, description="only this mode")
-    backend: Literal["fabric", "sim", "surface"] = DEFAULT_BACKEND
+    backend: Literal["fabric", "surface"] = DEFAULT_BACKEND
     extra: dict[str, Any] = Field(default_factory=dict)
+
+    @field_validator("backend", mode="before")
+    @classmethod
+    def _old_name(cls, value: Any) -> Any:
+        return "fabric" if value == "sim" else value
 
     @field_validator("grid")
     @classmethod

@@ -60,6 +60,6 @@ def experiment_command(name: str, options: ExperimentOptions) -> str:
         parts.append(f"--grid {options.grid}")
     if options.mode:
         parts.append(f"--mode {options.mode}")
-    if options.backend not in (DEFAULT_BACKEND, "sim"):
+    if options.backend != DEFAULT_BACKEND:
         parts.append(f"--backend {options.backend}")
     return " ".join(parts)

@@ -25,7 +25,7 @@ class Trial:
 def on_backend(trials: list[Trial], backend: str) -> list[Trial]:
     """The trials to run on ``backend``: on the default (fabric) backend they are unchanged;
     on another the key gets the backend's name in front and the params a ``backend``."""
-    if backend in (DEFAULT_BACKEND, "sim"):
+    if backend in (DEFAULT_BACKEND, "sim"):  # "sim": rows made before the rename
         return trials
     return [
         Trial(f"{backend}-{t.key}", {**t.params, "backend": backend}, t.seed, t.definition)

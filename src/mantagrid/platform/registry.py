@@ -1,16 +1,25 @@
-"""Backends by name: ``fabric`` (MuJoCo fabric; ``sim`` is the same), ``surface`` (the
-reduced-order surface with MuJoCo objects), ``mock`` (rigid surface, no MuJoCo),
-``hardware`` (actuator boards and motion capture, configured by a platform YAML), and any
-backend a package registers. The CLI's ``--backend`` option looks names up here.
+"""Backends by name: ``fabric`` (the MuJoCo fabric; ``sim``, its old name, still works),
+``surface`` (the reduced-order surface with MuJoCo objects), ``mock`` (rigid surface, no
+MuJoCo), ``hardware`` (actuator boards and motion capture, configured by a platform YAML),
+and any backend another package provides. The CLI's ``--backend`` looks names up here.
 
 A factory takes the layout and a mapping of backend options (for instance the hardware
 backend's ``config`` path) and returns an open :class:`Platform`. Factories import their
 backend when called, so importing this module needs no optional extra.
+
+Other packages add backends without touching mantagrid: an entry point in the group
+``mantagrid.backends`` whose name is the backend's name and whose object is a factory::
+
+    [project.entry-points."mantagrid.backends"]
+    mylab = "mylab.platform:make_platform"
+
+Entry points are looked up (and imported) only when a name is not built in.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
+from importlib import metadata
 from typing import Any
 
 from mantagrid.errors import ConfigError
@@ -18,6 +27,10 @@ from mantagrid.layout import Layout
 from mantagrid.platform.base import Platform
 
 BackendFactory = Callable[[Layout, Mapping[str, Any]], Platform]
+
+ENTRY_POINT_GROUP = "mantagrid.backends"
+ALIASES: dict[str, str] = {"sim": "fabric"}
+"""Old names that keep working."""
 
 _BACKENDS: dict[str, BackendFactory] = {}
 
@@ -27,21 +40,44 @@ def register_backend(name: str, factory: BackendFactory) -> None:
     _BACKENDS[name] = factory
 
 
+def _entry_points() -> dict[str, metadata.EntryPoint]:
+    return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def canonical_name(name: str) -> str:
+    """The backend's name, with an old alias (``sim``) replaced by the current one."""
+    return ALIASES.get(name, name)
+
+
 def backend_names() -> tuple[str, ...]:
-    return tuple(sorted(_BACKENDS))
+    """Every backend name: built in, registered, provided by an installed package."""
+    return tuple(sorted({*_BACKENDS, *ALIASES, *_entry_points()}))
+
+
+def _factory(name: str) -> BackendFactory:
+    key = canonical_name(name)
+    if key in _BACKENDS:
+        return _BACKENDS[key]
+    entry = _entry_points().get(key)
+    if entry is None:
+        raise ConfigError(f"unknown backend {name!r}; available: {', '.join(backend_names())}")
+    try:
+        factory = entry.load()
+    except Exception as err:  # a broken plug-in must not hide behind a traceback
+        raise ConfigError(
+            f"backend {name!r} from {entry.value} cannot be loaded: {type(err).__name__}: {err}"
+        ) from None
+    if not callable(factory):
+        raise ConfigError(f"backend {name!r} from {entry.value} is not a factory")
+    _BACKENDS[key] = factory
+    return factory  # type: ignore[no-any-return]
 
 
 def create_platform(
     name: str, layout: Layout, options: Mapping[str, Any] | None = None
 ) -> Platform:
     """Build the backend called ``name`` for ``layout``."""
-    try:
-        factory = _BACKENDS[name]
-    except KeyError:
-        raise ConfigError(
-            f"unknown backend {name!r}; available: {', '.join(backend_names())}"
-        ) from None
-    return factory(layout, options or {})
+    return _factory(name)(layout, options or {})
 
 
 def _no_options(name: str, options: Mapping[str, Any]) -> None:
@@ -50,11 +86,11 @@ def _no_options(name: str, options: Mapping[str, Any]) -> None:
         raise ConfigError(f"the {name} backend takes no option {', '.join(unknown)}")
 
 
-def _sim(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    _no_options("sim", options)
-    from mantagrid.platform.sim import SimPlatform
+def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
+    _no_options("fabric", options)
+    from mantagrid.platform.fabric import FabricPlatform
 
-    return SimPlatform(layout)
+    return FabricPlatform(layout)
 
 
 def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
@@ -90,8 +126,7 @@ def _hardware(layout: Layout, options: Mapping[str, Any]) -> Platform:
     return HardwarePlatform(layout, load_platform_config(path))
 
 
-register_backend("sim", _sim)
-register_backend("fabric", _sim)
+register_backend("fabric", _fabric)
 register_backend("surface", _surface)
 register_backend("mock", _mock)
 register_backend("hardware", _hardware)

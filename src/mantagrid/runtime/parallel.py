@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Generator, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 from mantagrid.control.arbiter import ActuatorRequest
@@ -39,14 +39,8 @@ from mantagrid.planning import Plan, PlanTask, SeparationPolicy, plan
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
 from mantagrid.recording.recorder import Recorder, StepRecord
 from mantagrid.runtime.loop import run_episode
-from mantagrid.runtime.reach import (
-    Outcome,
-    ReachConfig,
-    ReachProgram,
-    ReachResult,
-    ReachTask,
-    _Finished,
-)
+from mantagrid.runtime.reach_config import Outcome, ReachConfig, ReachResult, ReachTask
+from mantagrid.runtime.reach_program import ReachProgram, _Finished
 
 
 @dataclass(frozen=True)
@@ -121,7 +115,7 @@ class FollowerProgram(ReachProgram):
             self._holders[module] = PositionController(
                 self.layout,
                 module,
-                replace(self.gains, ki=0.0),
+                self.gains.model_copy(update={"ki": 0.0}),
                 period_s=self.period_s,
                 stroke_m=self.stroke_m,
                 seed=self.seed * 1000 + module + 700,
@@ -145,7 +139,7 @@ class FollowerProgram(ReachProgram):
                         waited = True
                     yield from self._hold(src)
                 try:
-                    if self.config.centre_before_pass:
+                    if self.config.centring.enabled:
                         yield from self._centre(src)
                     self._event("route", f"plan step {t}: M{src} -> M{dst}", modules=[src, dst])
                     module = yield from self._hop(src, dst)

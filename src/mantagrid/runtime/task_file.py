@@ -1,85 +1,121 @@
-"""Task files for multi-object runs: a JSON list of objects with start and target points.
+"""Task files: the one format ``mantagrid plan`` and ``mantagrid run`` read.
 
-Each entry: ``{"object": NAME|SPEC, "start": [x, y], "target": [x, y]}``, optionally
-``"name"`` (default: the object's name; repeated objects get ``-2``, ``-3`` ...) and
-``"parked": true`` (the object stays where it is; ``target`` may be left out).
+A JSON list, one entry per object::
+
+    [{"object": "sphere", "start": [-0.5, 0.5], "target": [0.5, -0.5]},
+     {"object": "sphere:radius=0.03", "name": "big", "start": [0.5, 0.5], "target": [0, 0]},
+     {"object": "cube", "start": [0.0, 0.0], "parked": true}]
+
+- ``object``: a catalogue name or an object spec (``mantagrid objects``);
+- ``name`` (optional): the object's name in plans, logs and results; by default the object's
+  own name, and repeated objects are numbered ``-2``, ``-3`` ...; names must be unique;
+- ``start``, ``target``: ``[x, y]`` in metres, inside the workspace;
+- ``parked`` (optional, default false): the object stays where it is and blocks its module;
+  it may leave out ``target``, and a target in another module is refused.
+
+Every error names the entry (its index and name) and the key.
 """
 
 from __future__ import annotations
 
-import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from mantagrid.errors import ConfigError, MantagridError
+from pydantic import Field, field_validator
+
+from mantagrid.configuration import ConfigModel, read_json, validate
+from mantagrid.errors import ConfigError, MantagridError, PlanRequestError
 from mantagrid.layout import Layout
-from mantagrid.objects import resolve_object, with_name
+from mantagrid.objects import ObjectSpec, resolve_object, with_name
+from mantagrid.planning import PlanTask
 from mantagrid.runtime.parallel import ObjectTask
 
+Point = tuple[float, float]
 
-def _point(entry: dict[str, Any], key: str, where: str) -> tuple[float, float]:
-    value = entry.get(key)
-    if (
-        not isinstance(value, list)
-        or len(value) != 2
-        or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-        or not all(math.isfinite(float(v)) for v in value)
-    ):
-        raise ConfigError(f"{where}: {key!r} must be [x, y] in metres, got {value!r}")
-    return (float(value[0]), float(value[1]))
+
+class TaskEntry(ConfigModel):
+    """One entry of a task file."""
+
+    object: str = Field(min_length=1, description="catalogue name or object spec")
+    name: str | None = Field(None, min_length=1, description="default: the object's name")
+    start: Point
+    target: Point | None = None
+    parked: bool = False
+
+    @field_validator("start", "target", mode="before")
+    @classmethod
+    def _point(cls, value: Any) -> Any:
+        if value is None:
+            return value
+        if (
+            not isinstance(value, (list, tuple))
+            or len(value) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+            or not all(math.isfinite(float(v)) for v in value)
+        ):
+            raise ValueError(f"must be [x, y] in metres, got {value!r}")
+        return value
+
+
+def _entry_label(index: int, raw: Any) -> str:
+    named = raw.get("name") or raw.get("object") if isinstance(raw, dict) else None
+    return f"entry {index}" + (f" ({named!r})" if isinstance(named, str) else "")
+
+
+def _task(entry: TaskEntry, spec: ObjectSpec, layout: Layout, where: str) -> ObjectTask:
+    if entry.target is None and not entry.parked:
+        raise ConfigError(f"{where}: target is missing (only a parked object may leave it out)")
+    target = entry.start if entry.target is None else entry.target
+    for key, (x, y) in (("start", entry.start), ("target", target)):
+        if layout.module_at(x, y) is None:
+            raise PlanRequestError(
+                f"{where}: {key} ({x:g}, {y:g}) is outside the {layout.grid} workspace"
+            )
+    first, last = layout.module_of(*entry.start), layout.module_of(*target)
+    if entry.parked and first != last:
+        raise PlanRequestError(
+            f"{where}: parked object starts in M{first} but its target is in M{last}; "
+            "a parked object does not move"
+        )
+    return ObjectTask(spec, entry.start, target, entry.parked)
 
 
 def parse_tasks(data: Any, layout: Layout, source: str = "tasks") -> list[ObjectTask]:
-    """Validate a decoded task list against ``layout``; errors name the entry."""
+    """Validate a decoded task list against ``layout``; errors name the entry and key."""
     if not isinstance(data, list) or not data:
         raise ConfigError(f"{source}: expected a non-empty JSON list of tasks")
     tasks: list[ObjectTask] = []
     used: dict[str, int] = {}
-    for index, entry in enumerate(data):
-        where = f"{source}: task {index}"
-        if not isinstance(entry, dict):
-            raise ConfigError(f"{where}: expected an object with object/start/target")
-        unknown = sorted(set(entry) - {"object", "name", "start", "target", "parked"})
-        if unknown:
-            raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)}")
-        if not isinstance(entry.get("object"), str):
-            raise ConfigError(f"{where}: 'object' must be a catalogue name or object spec")
+    for index, raw in enumerate(data):
+        where = f"{source}, {_entry_label(index, raw)}"
+        entry = validate(TaskEntry, raw, where)
         try:
-            spec = resolve_object(entry["object"])
+            spec = resolve_object(entry.object)
         except MantagridError as err:
-            raise ConfigError(f"{where}: {err}") from None
-        parked = entry.get("parked", False)
-        if not isinstance(parked, bool):
-            raise ConfigError(f"{where}: 'parked' must be true or false")
-        start = _point(entry, "start", where)
-        target = start if parked and "target" not in entry else _point(entry, "target", where)
-        for key, (x, y) in (("start", start), ("target", target)):
-            if layout.module_at(x, y) is None:
-                raise ConfigError(
-                    f"{where}: {key} ({x:g}, {y:g}) is outside the {layout.grid} workspace"
-                )
-        name = entry.get("name")
+            raise ConfigError(f"{where}: object: {err}") from None
+        name = entry.name
         if name is None:
-            count = used.get(spec.name, 0) + 1
-            used[spec.name] = count
+            used[spec.name] = used.get(spec.name, 0) + 1
+            count = used[spec.name]
             name = spec.name if count == 1 else f"{spec.name}-{count}"
-        if not isinstance(name, str) or not name:
-            raise ConfigError(f"{where}: 'name' must be a non-empty string")
-        tasks.append(ObjectTask(with_name(spec, name), start, target, parked))
+        tasks.append(_task(entry, with_name(spec, name), layout, where))
     names = [t.name for t in tasks]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
-        raise ConfigError(f"{source}: object names repeat: {', '.join(repeated)}")
+        raise ConfigError(f"{source}: object names repeat: {', '.join(repeated)} (give a name)")
     return tasks
 
 
-def load_tasks(path: Path, layout: Layout) -> list[ObjectTask]:
+def load_tasks(path: str | Path, layout: Layout) -> list[ObjectTask]:
     """Read and validate a task file."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except OSError as err:
-        raise ConfigError(f"cannot read task file {path}: {err.strerror}") from None
-    except json.JSONDecodeError as err:
-        raise ConfigError(f"task file {path} is not valid JSON: {err}") from None
-    return parse_tasks(data, layout, str(path))
+    return parse_tasks(read_json(path, "tasks file"), layout, f"tasks file {path}")
+
+
+def plan_tasks(tasks: Sequence[ObjectTask], layout: Layout) -> list[PlanTask]:
+    """The planner's view of the tasks: each object's start and target module."""
+    return [
+        PlanTask(t.name, layout.module_of(*t.start), layout.module_of(*t.target), parked=t.parked)
+        for t in tasks
+    ]

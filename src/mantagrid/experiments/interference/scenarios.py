@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from mantagrid.control.compensation import Compensation, get_strategy
@@ -74,7 +74,11 @@ class ActiveTask:
 
     def schedule(self) -> PassingSchedule:
         base = timed_schedule_for(ACTIVE_OBJECT)
-        return base if self.h_raise_m is None else replace(base, h_raise_m=self.h_raise_m)
+        return (
+            base
+            if self.h_raise_m is None
+            else base.model_copy(update={"h_raise_m": self.h_raise_m})
+        )
 
 
 @dataclass(frozen=True)

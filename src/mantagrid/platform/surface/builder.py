@@ -19,7 +19,7 @@ import numpy as np
 from mantagrid.errors import SimulationError
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
-from mantagrid.platform.sim.builder import add_object, object_body_name
+from mantagrid.platform.fabric.builder import add_object, object_body_name
 from mantagrid.platform.surface.config import SurfaceConfig
 from mantagrid.surface.params import SurfaceParams
 

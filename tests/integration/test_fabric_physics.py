@@ -7,11 +7,13 @@ import math
 import numpy as np
 import pytest
 
+pytest.importorskip("mujoco")
+
 from mantagrid.control.passing import passing_commands, timed_schedule_for
 from mantagrid.layout import Layout
 from mantagrid.objects import CATALOGUE, get_object
 from mantagrid.platform.base import Observation, PlacedObject, Scene
-from mantagrid.platform.sim import SimPlatform
+from mantagrid.platform.fabric import FabricPlatform
 
 pytestmark = pytest.mark.sim
 
@@ -23,12 +25,14 @@ def _kinds(observations: list[Observation]) -> set[str]:
 
 
 @pytest.fixture(scope="module")
-def platform_2x2() -> SimPlatform:
-    return SimPlatform(Layout(2, 2))
+def platform_2x2() -> FabricPlatform:
+    return FabricPlatform(Layout(2, 2))
 
 
 @pytest.mark.parametrize("name", list(CATALOGUE))
-def test_object_on_level_platform_settles_and_stays(platform_2x2: SimPlatform, name: str) -> None:
+def test_object_on_level_platform_settles_and_stays(
+    platform_2x2: FabricPlatform, name: str
+) -> None:
     layout = platform_2x2.layout
     spec = get_object(name)
     platform_2x2.reset(Scene((PlacedObject(spec, *layout.module_center(0)),)))
@@ -52,7 +56,7 @@ def test_object_on_level_platform_settles_and_stays(platform_2x2: SimPlatform, n
 @pytest.mark.parametrize("uphill_deg", [0.0, 30.0, 60.0, 135.0])
 def test_tilted_module_sends_sphere_downhill(uphill_deg: float) -> None:
     layout = Layout(1, 1)
-    platform = SimPlatform(layout)
+    platform = FabricPlatform(layout)
     sphere = get_object("sphere")
     platform.reset(Scene((PlacedObject(sphere, 0.0, 0.0),)))
     # a plane tilted by atan(0.3) = 16.7 deg, rising towards uphill_deg: z = s * (u . xy).
@@ -73,7 +77,7 @@ def test_tilted_module_sends_sphere_downhill(uphill_deg: float) -> None:
 @pytest.mark.parametrize("name", ["sphere", "puck"])
 @pytest.mark.parametrize("dst", [1, 2])
 def test_passing_pattern_moves_object_into_neighbour_and_it_stops(
-    platform_2x2: SimPlatform, name: str, dst: int
+    platform_2x2: FabricPlatform, name: str, dst: int
 ) -> None:
     layout = platform_2x2.layout
     spec = get_object(name)
@@ -97,7 +101,7 @@ def test_passing_pattern_moves_object_into_neighbour_and_it_stops(
 
 def test_steep_tilt_sends_sphere_off_and_is_reported() -> None:
     layout = Layout(1, 1)
-    platform = SimPlatform(layout)
+    platform = FabricPlatform(layout)
     platform.reset(Scene((PlacedObject(get_object("sphere"), 0.0, 0.0),)))
     commands = np.array([0.2 if x < 0 else -0.2 for x, _ in layout.actuator_positions])
     observations = [platform.apply(commands) for _ in range(30)]
@@ -108,16 +112,16 @@ def test_steep_tilt_sends_sphere_off_and_is_reported() -> None:
 
 
 def test_same_seed_same_trajectory_and_seed_changes_only_tracking() -> None:
-    from mantagrid.platform.sim import SimConfig
+    from mantagrid.platform.fabric import FabricPlatformConfig
     from mantagrid.platform.tracking import TrackerConfig
 
-    config = SimConfig(tracker=TrackerConfig(noise_std_m=0.002, dropout_probability=0.1))
+    config = FabricPlatformConfig(tracker=TrackerConfig(noise_std_m=0.002, dropout_probability=0.1))
     layout = Layout(1, 1)
     sphere = get_object("sphere")
     commands = [np.array([0.03, 0.03, -0.03, -0.03])] * 3 + [np.zeros(4)] * 2
 
     def run(seed: int) -> tuple[list[Observation], np.ndarray]:
-        with SimPlatform(layout, config) as platform:
+        with FabricPlatform(layout, config) as platform:
             obs = [platform.reset(Scene((PlacedObject(sphere, 0.05, -0.02),), seed=seed))]
             obs += [platform.apply(c) for c in commands]
             return obs, platform.true_positions()["sphere"]

@@ -6,10 +6,12 @@ import math
 
 import pytest
 
+pytest.importorskip("mujoco")
+
 from mantagrid.control.passing import PassingSchedule, RetryPolicy
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object, parse_object, with_name
-from mantagrid.platform.sim import SimConfig, SimPlatform
+from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 from mantagrid.platform.tracking import TrackerConfig
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
 
@@ -24,7 +26,7 @@ TARGET_IN_M3 = (0.2, -0.3)
 )
 def test_object_reaches_a_target_in_another_module(name: str, mode: str) -> None:
     task = ReachTask(get_object(name), LAYOUT.module_center(0), TARGET_IN_M3)
-    with SimPlatform(LAYOUT) as platform:
+    with FabricPlatform(LAYOUT) as platform:
         result = run_reach(platform, task, ReachConfig(mode=mode))  # type: ignore[arg-type]
         final = platform.true_positions()[name]
     assert result.success, result
@@ -46,7 +48,7 @@ def test_a_pass_that_cannot_succeed_ends_after_the_bounded_retries() -> None:
         centre_timeout_s=0.5,
     )
     task = ReachTask(sticky, LAYOUT.module_center(0), LAYOUT.module_center(1))
-    with SimPlatform(LAYOUT) as platform:
+    with FabricPlatform(LAYOUT) as platform:
         result = run_reach(platform, task, config)
     assert not result.success
     assert result.outcome == "retries_exhausted"
@@ -58,9 +60,9 @@ def test_a_pass_that_cannot_succeed_ends_after_the_bounded_retries() -> None:
 def test_lost_tracking_ends_as_stale_tracking() -> None:
     """With every tracker frame dropped the executor holds the surface level, waits the
     bounded time, and reports stale tracking."""
-    config = SimConfig(tracker=TrackerConfig(dropout_probability=1.0))
+    config = FabricPlatformConfig(tracker=TrackerConfig(dropout_probability=1.0))
     task = ReachTask(get_object("sphere"), LAYOUT.module_center(0), TARGET_IN_M3)
-    with SimPlatform(LAYOUT, config) as platform:
+    with FabricPlatform(LAYOUT, config) as platform:
         result = run_reach(platform, task, ReachConfig(stale_wait_s=0.5))
     assert result.outcome == "stale_tracking"
     assert result.time_s < 2.0

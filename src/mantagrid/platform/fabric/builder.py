@@ -26,7 +26,7 @@ import numpy as np
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
 from mantagrid.platform.base import FloatArray
-from mantagrid.platform.sim.config import SimConfig
+from mantagrid.platform.fabric.config import FabricPlatformConfig
 
 FABRIC_NAME = "fabric"
 
@@ -92,7 +92,7 @@ class BuiltModel:
 
     model: mujoco.MjModel
     layout: Layout
-    config: SimConfig
+    config: FabricPlatformConfig
     objects: tuple[ObjectSpec, ...]
     grid: FabricGrid
     actuator_qpos: np.ndarray  # qpos address of each actuator's slide joint
@@ -118,7 +118,7 @@ class BuiltModel:
         }
 
 
-def _fabric_xml(layout: Layout, config: SimConfig, grid: FabricGrid) -> str:
+def _fabric_xml(layout: Layout, config: FabricPlatformConfig, grid: FabricGrid) -> str:
     fab = config.fabric
     nx, ny = len(grid.xs), len(grid.ys)
     points = " ".join(f"{x:.6f} {y:.6f} 0" for y in grid.ys for x in grid.xs)
@@ -175,7 +175,7 @@ def _fabric_xml(layout: Layout, config: SimConfig, grid: FabricGrid) -> str:
 """
 
 
-def _add_actuators(spec: mujoco.MjSpec, layout: Layout, config: SimConfig) -> None:
+def _add_actuators(spec: mujoco.MjSpec, layout: Layout, config: FabricPlatformConfig) -> None:
     act = config.actuator
     rest = config.rest_height_m
     kv = 2.0 * act.damping_ratio * math.sqrt(act.kp_n_per_m * act.carriage_mass_kg)
@@ -247,7 +247,7 @@ def add_object(spec: mujoco.MjSpec, obj: ObjectSpec, index: int) -> mujoco.MjsGe
 
 
 def build_spec(
-    layout: Layout, config: SimConfig, objects: Sequence[ObjectSpec] = ()
+    layout: Layout, config: FabricPlatformConfig, objects: Sequence[ObjectSpec] = ()
 ) -> tuple[mujoco.MjSpec, FabricGrid]:
     """The model as an editable MjSpec (not compiled)."""
     grid = fabric_grid(layout, config.fabric.cells_per_module, config.fabric.margin_m)
@@ -271,10 +271,10 @@ def build_spec(
 
 
 def build_model(
-    layout: Layout, config: SimConfig | None = None, objects: Sequence[ObjectSpec] = ()
+    layout: Layout, config: FabricPlatformConfig | None = None, objects: Sequence[ObjectSpec] = ()
 ) -> BuiltModel:
     """Compile the platform model and collect the indices the simulator needs."""
-    config = config or SimConfig()
+    config = config or FabricPlatformConfig()
     spec, grid = build_spec(layout, config, objects)
     model = spec.compile()
     actuator_qpos, actuator_dof, actuator_ctrl = [], [], []

@@ -135,10 +135,10 @@ def measure_fabric_shapes(
     layout: Layout, configs: Sequence[tuple[str, FloatArray]], progress: Progress
 ) -> list[ShapeSample]:
     """Hold each configuration on the bare fabric until it settles; sample its vertices."""
-    from mantagrid.platform.sim import SimPlatform
+    from mantagrid.platform.fabric import FabricPlatform
 
     samples = []
-    fabric = SimPlatform(layout)
+    fabric = FabricPlatform(layout)
     with fabric:
         rest = fabric.config.rest_height_m
         # the margin hangs as a curtain (its vertices fall ~9 cm, and inwards, under the
@@ -330,9 +330,9 @@ def calibrate(
     params = shape.params
     calibration = Calibration(params, shape, samples)
     if objects:
-        from mantagrid.platform.sim import SimPlatform
+        from mantagrid.platform.fabric import FabricPlatform
 
-        with SimPlatform(layout) as fabric:
+        with FabricPlatform(layout) as fabric:
             for name in objects:
                 spec = resolve_object(name)
                 slope = ramp_slope(spec)
@@ -355,7 +355,7 @@ def calibrate(
                 )
     provenance = {
         "made_by": f"mantagrid {mantagrid.__version__} `mantagrid surface calibrate --grid {grid}`",
-        "reference": "the MuJoCo fabric backend (SimPlatform, default SimConfig)",
+        "reference": "the MuJoCo fabric backend (FabricPlatform, default FabricPlatformConfig)",
         "grid": grid,
         "seed": seed,
         "shape_samples": [label for label, _ in configs],

@@ -1,6 +1,6 @@
 """The MuJoCo fabric backend of the Platform contract.
 
-One :meth:`SimPlatform.apply` holds the commands for one control period (default 0.1 s),
+One :meth:`FabricPlatform.apply` holds the commands for one control period (default 0.1 s),
 stepping the physics at 1 kHz inside and letting the simulated tracker take frames at its
 own rate (default 120 Hz). The backend reports what it detects, and hides nothing:
 
@@ -21,16 +21,16 @@ import numpy as np
 
 from mantagrid.layout import Layout
 from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, PlatformEvent, Scene
+from mantagrid.platform.fabric.builder import BuiltModel, build_model
+from mantagrid.platform.fabric.config import FabricPlatformConfig
 from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
-from mantagrid.platform.sim.builder import BuiltModel, build_model
-from mantagrid.platform.sim.config import SimConfig
 
 
-class SimPlatform(MujocoPlatform):
+class FabricPlatform(MujocoPlatform):
     """A platform simulated in MuJoCo, fabric and all."""
 
-    def __init__(self, layout: Layout, config: SimConfig | None = None) -> None:
-        self.config = config or SimConfig()
+    def __init__(self, layout: Layout, config: FabricPlatformConfig | None = None) -> None:
+        self.config = config or FabricPlatformConfig()
         super().__init__(
             layout,
             ActuatorLimits(-self.config.stroke_m, self.config.stroke_m, self.config.rest_height_m),
@@ -50,7 +50,7 @@ class SimPlatform(MujocoPlatform):
 
     def describe(self) -> dict[str, Any]:
         info = super().describe()
-        info["sim"] = self.config.model_dump()
+        info["fabric"] = self.config.model_dump()
         info["model_sizes"] = self.built.sizes
         info["mujoco_version"] = mujoco.__version__
         return info

@@ -59,7 +59,7 @@ class ActuatorConfig(BaseModel):
     timeconst_s: float = Field(0.05, ge=0.0, le=2.0, description="command filter (0 = none)")
 
 
-class SimConfig(BaseModel):
+class FabricPlatformConfig(BaseModel):
     """Everything the fabric simulation needs besides the layout and the scene."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)

@@ -4,23 +4,23 @@ from mantagrid.errors import require_extra
 
 require_extra("mujoco", "sim")
 
-from mantagrid.platform.sim.builder import (  # noqa: E402
+from mantagrid.platform.fabric.builder import (  # noqa: E402
     BuiltModel,
     FabricGrid,
     build_model,
     build_spec,
     fabric_grid,
 )
-from mantagrid.platform.sim.config import ActuatorConfig, FabricConfig, SimConfig  # noqa: E402
-from mantagrid.platform.sim.platform import SimPlatform  # noqa: E402
+from mantagrid.platform.fabric.config import ActuatorConfig, FabricConfig, FabricPlatformConfig  # noqa: E402
+from mantagrid.platform.fabric.platform import FabricPlatform  # noqa: E402
 
 __all__ = [
     "ActuatorConfig",
     "BuiltModel",
     "FabricConfig",
     "FabricGrid",
-    "SimConfig",
-    "SimPlatform",
+    "FabricPlatform",
+    "FabricPlatformConfig",
     "build_model",
     "build_spec",
     "fabric_grid",

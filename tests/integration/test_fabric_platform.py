@@ -7,12 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+pytest.importorskip("mujoco")
+
 from mantagrid.errors import SimulationError
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object
 from mantagrid.platform.base import PlacedObject, Scene
 from mantagrid.platform.checks import check_platform, check_platform_factory
-from mantagrid.platform.sim import SimConfig, SimPlatform, build_model
+from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig, build_model
 from mantagrid.platform.tracking import TrackerConfig
 
 pytestmark = pytest.mark.sim
@@ -48,7 +50,7 @@ def test_objects_add_free_bodies() -> None:
 
 def test_fabric_is_held_at_every_actuator_top() -> None:
     layout = Layout(2, 2)
-    platform = SimPlatform(layout)
+    platform = FabricPlatform(layout)
     platform.reset(Scene())
     commands = np.array([0.1, -0.05, 0.0, 0.15, -0.2, 0.05, 0.0, 0.1, -0.1])
     for _ in range(8):
@@ -62,13 +64,13 @@ def test_fabric_is_held_at_every_actuator_top() -> None:
 def test_sim_satisfies_the_platform_contract() -> None:
     layout = Layout(1, 1)
     scene = Scene((PlacedObject(get_object("sphere"), 0.05, 0.05),), seed=3)
-    check_platform(SimPlatform(layout), scene)
-    check_platform_factory(lambda: SimPlatform(layout), scene)
+    check_platform(FabricPlatform(layout), scene)
+    check_platform_factory(lambda: FabricPlatform(layout), scene)
 
 
 def test_tracker_rate_noise_and_dropouts() -> None:
-    config = SimConfig(tracker=TrackerConfig(rate_hz=120.0, dropout_probability=0.3))
-    platform = SimPlatform(Layout(1, 1), config)
+    config = FabricPlatformConfig(tracker=TrackerConfig(rate_hz=120.0, dropout_probability=0.3))
+    platform = FabricPlatform(Layout(1, 1), config)
     platform.reset(Scene((PlacedObject(get_object("sphere"), 0.0, 0.0),), seed=1))
     stamps, valid = [], []
     for _ in range(20):
@@ -90,7 +92,7 @@ def test_tracker_rate_noise_and_dropouts() -> None:
 
 
 def test_object_pushed_under_the_fabric_is_reported() -> None:
-    platform = SimPlatform(Layout(1, 1))
+    platform = FabricPlatform(Layout(1, 1))
     platform.reset(Scene((PlacedObject(get_object("dice"), 0.0, 0.0),)))
     built = platform.built
     adr = built.object_qpos[0]
@@ -108,7 +110,7 @@ def test_object_pushed_under_the_fabric_is_reported() -> None:
 
 def test_non_finite_state_raises(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working folder
-    platform = SimPlatform(Layout(1, 1))
+    platform = FabricPlatform(Layout(1, 1))
     platform.reset(Scene((PlacedObject(get_object("sphere"), 0.0, 0.0),)))
     platform.data.qvel[platform.built.object_dof[0]] = np.nan
     with pytest.raises(SimulationError, match="diverged"):
@@ -116,7 +118,7 @@ def test_non_finite_state_raises(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
 
 def test_out_of_stroke_commands_are_clamped_and_reported() -> None:
-    platform = SimPlatform(Layout(1, 1))
+    platform = FabricPlatform(Layout(1, 1))
     platform.reset(Scene())
     obs = platform.apply([0.5, -0.5, 0.1, 0.0])
     np.testing.assert_array_equal(obs.applied_commands, [0.2, -0.2, 0.1, 0.0])

@@ -23,6 +23,8 @@ from typing import Any
 import pytest
 import yaml
 
+pytest.importorskip("mujoco")
+
 from mantagrid.experiments.interference import run_trial
 from mantagrid.experiments.trials import Trial
 

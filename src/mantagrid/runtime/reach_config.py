@@ -1,0 +1,158 @@
+"""What shapes a reach task: the task, its config (grouped), its result and outcomes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from pydantic import Field
+
+from mantagrid.configuration import ConfigModel
+from mantagrid.control.passing import PassDirection, PassingSchedule, RetryPolicy
+from mantagrid.control.position import PositionGains
+from mantagrid.objects import ObjectSpec
+
+PassMode = Literal["timed", "closed-loop"]
+PASS_MODES: tuple[PassMode, ...] = ("timed", "closed-loop")
+
+Outcome = Literal[
+    "reached",
+    "lost",
+    "stale_tracking",
+    "timeout",
+    "retries_exhausted",
+    "replans_exhausted",
+    "plan_failed",
+    "displaced",
+]
+
+LOST_EVENTS = frozenset({"object_off_platform", "object_below_fabric"})
+"""Platform events that mean the object has left the sheet."""
+
+
+class SuccessCriteria(ConfigModel):
+    """When a task has reached its target."""
+
+    threshold_m: float = Field(0.03, gt=0.0, le=1.0, description="success radius")
+    settle_speed_mps: float = Field(0.05, gt=0.0, description="and slower than this")
+    settle_time_s: float = Field(1.0, gt=0.0, description="for this long")
+
+
+class CentringConfig(ConfigModel):
+    """Position control to the module centre before each pass, so that every pass starts
+    where the schedules were measured."""
+
+    enabled: bool = True
+    tolerance_m: float = Field(0.04, gt=0.0)
+    timeout_s: float = Field(6.0, gt=0.0)
+
+
+class ClosedLoopConfig(ConfigModel):
+    """Our closed-loop transfer: a speed-regulated slope until the object is past the
+    boundary, then braking and position control in the destination."""
+
+    h_raise_m: float = Field(0.12, gt=0.0, le=1.0, description="slope of the first attempt")
+    window_s: float = Field(4.0, gt=0.0, description="how long a slope waits for the crossing")
+    window_max_factor: float = Field(
+        3.0,
+        ge=1.0,
+        description="the window grows up to this factor while the object still moves towards "
+        "the boundary by at least progress_min_m per second",
+    )
+    progress_min_m: float = Field(0.01, ge=0.0)
+    ramp_time_s: float = Field(2.0, gt=0.0, description="level to h_raise in this time")
+    pass_speed_mps: float = Field(0.15, gt=0.0, description="the speed across the boundary")
+    far_side_fraction: float = Field(
+        0.5,
+        ge=0.0,
+        le=2.0,
+        description="the destination's own actuators go to -fraction x h (the timed rule is 1: "
+        "the slope continues; 0 makes a valley at the boundary that long objects cannot leave)",
+    )
+    far_side_max_fraction: float = Field(
+        1.0,
+        ge=0.0,
+        le=2.0,
+        description="an object stalled near the boundary deepens the destination side (by "
+        "0.05 x h per step) up to this fraction, so it slides out of the boundary's valley",
+    )
+    handover_margin_m: float = Field(0.03, ge=0.0, description="past the boundary: hand over")
+    catch_time_s: float = Field(3.0, gt=0.0)
+    brake_gain: float = Field(1.5, ge=0.0, description="tilt (rad) per m/s while braking")
+    brake_until_mps: float = Field(0.05, ge=0.0)
+
+
+class LaneConfig(ConfigModel):
+    """Closed loop: lane keeping during a pass (tilt about the travel axis)."""
+
+    offset_m: float = Field(0.12, ge=0.0, description="lateral lane of left/right passing")
+    kp: float = Field(0.4, ge=0.0, description="metres of cross-tilt per metre of error")
+    kd: float = Field(0.3, ge=0.0)
+    max_m: float = Field(0.06, ge=0.0)
+
+
+class ReachConfig(ConfigModel):
+    """Everything that shapes how a reach task is executed."""
+
+    mode: PassMode = "closed-loop"
+    direction: PassDirection = "center"
+    timeout_s: float = Field(90.0, gt=0.0)
+    success: SuccessCriteria = SuccessCriteria()
+    centring: CentringConfig = CentringConfig()
+    schedule: PassingSchedule | None = Field(
+        None, description="timed schedule of the first attempt (default: the object's)"
+    )
+    retry: RetryPolicy = RetryPolicy()
+    gains: PositionGains | None = Field(None, description="default: the object class's")
+    closed_loop: ClosedLoopConfig = ClosedLoopConfig()
+    lane: LaneConfig = LaneConfig()
+    stale_wait_s: float = Field(2.0, gt=0.0, description="no valid pose this long: give up")
+    max_replans: int = Field(3, ge=0, le=20)
+
+    @property
+    def threshold_m(self) -> float:
+        """The success radius (``success.threshold_m``)."""
+        return self.success.threshold_m
+
+
+@dataclass(frozen=True)
+class ReachTask:
+    """Move ``obj`` from ``start`` to ``target`` (platform frame, metres)."""
+
+    obj: ObjectSpec
+    start: tuple[float, float]
+    target: tuple[float, float]
+
+
+@dataclass
+class ReachResult:
+    """How a reach task ended (the ``mantagrid reach --json`` object, plus details)."""
+
+    object_name: str
+    success: bool
+    outcome: Outcome
+    final_error_m: float | None
+    final_position: tuple[float, float] | None
+    time_s: float
+    modules_visited: list[int]
+    transfers: int
+    retries: int
+    replans: int
+    start: tuple[float, float]
+    target: tuple[float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "object": self.object_name,
+            "success": self.success,
+            "final_error_m": self.final_error_m,
+            "time_s": self.time_s,
+            "modules_visited": list(self.modules_visited),
+            "transfers": self.transfers,
+            "retries": self.retries,
+            "outcome": self.outcome,
+            "replans": self.replans,
+            "start": list(self.start),
+            "target": list(self.target),
+            "final_position": None if self.final_position is None else list(self.final_position),
+        }
