@@ -21,8 +21,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from mantagrid.platform.hardware.natnet.pcap import read_udp
-from mantagrid.platform.hardware.natnet.protocol import (
+from mantagrid.mocap.natnet.pcap import read_udp
+from mantagrid.mocap.natnet.protocol import (
     FrameOfData,
     MessageId,
     RigidBodyPose,

@@ -45,6 +45,12 @@ from mantagrid.errors import (
     StalledActuatorError,
 )
 from mantagrid.layout import Layout
+from mantagrid.mocap.natnet.server import (
+    NatNetServer,
+    NatNetServerConfig,
+    PushedPoses,
+)
+from mantagrid.mocap.tracker import MocapCalibration
 from mantagrid.objects import get_object
 from mantagrid.platform.base import Observation, PlacedObject, Scene
 from mantagrid.platform.checks import check_platform
@@ -56,12 +62,6 @@ from mantagrid.platform.hardware.kinematic import (
     KinematicWorld,
     to_mocap_position,
     to_mocap_quaternion,
-)
-from mantagrid.platform.hardware.mocap_tracker import MocapCalibration
-from mantagrid.platform.hardware.natnet.server import (
-    NatNetServer,
-    NatNetServerConfig,
-    PushedPoses,
 )
 from mantagrid.platform.hardware.platform import HardwarePlatform
 from mantagrid.platform.hardware.platform_config import (

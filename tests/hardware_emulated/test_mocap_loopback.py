@@ -17,26 +17,26 @@ import numpy as np
 import pytest
 
 from mantagrid.errors import HardwareConfigError, MocapError
-from mantagrid.platform.hardware.mocap_tracker import (
-    Y_UP_TO_Z_UP,
-    MocapCalibration,
-    MocapConfig,
-    MocapTracker,
-    load_mocap_config,
-)
-from mantagrid.platform.hardware.natnet.client import NatNetClient, NatNetClientConfig
-from mantagrid.platform.hardware.natnet.protocol import (
+from mantagrid.mocap.natnet.client import NatNetClient, NatNetClientConfig
+from mantagrid.mocap.natnet.protocol import (
     RequestFrameOfData,
     RigidBodyPose,
     Version,
 )
-from mantagrid.platform.hardware.natnet.server import (
+from mantagrid.mocap.natnet.server import (
     CircleTrajectory,
     NatNetServer,
     NatNetServerConfig,
     PoseSource,
     PushedPoses,
     yaw_quaternion_y_up,
+)
+from mantagrid.mocap.tracker import (
+    Y_UP_TO_Z_UP,
+    MocapCalibration,
+    MocapConfig,
+    MocapTracker,
+    load_mocap_config,
 )
 
 pytestmark = pytest.mark.timeout(60)

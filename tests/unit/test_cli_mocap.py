@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from mantagrid.cli import app
 from mantagrid.errors import ConfigError
-from mantagrid.platform.hardware.natnet.protocol import (
+from mantagrid.mocap.natnet.protocol import (
     FrameOfData,
     RigidBodyPose,
     encode_packet,

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from mantagrid.errors import CaptureFileError, NatNetDecodeError, NatNetEncodeError
-from mantagrid.platform.hardware.natnet.pcap import is_capture_file, read_udp, udp_datagrams
-from mantagrid.platform.hardware.natnet.protocol import (
+from mantagrid.mocap.natnet.pcap import is_capture_file, read_udp, udp_datagrams
+from mantagrid.mocap.natnet.protocol import (
     ENCODERS,
     AnalogData,
     Asset,

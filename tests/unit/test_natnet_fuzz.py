@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from mantagrid.errors import NatNetDecodeError
-from mantagrid.platform.hardware.natnet.protocol import (
+from mantagrid.mocap.natnet.protocol import (
     AnalogData,
     FrameOfData,
     LabeledMarker,

@@ -17,8 +17,8 @@ import typer
 from mantagrid.errors import ConfigError
 
 if TYPE_CHECKING:
-    from mantagrid.platform.hardware.natnet.protocol import FrameOfData
-    from mantagrid.platform.hardware.natnet.server import NatNetServer
+    from mantagrid.mocap.natnet.protocol import FrameOfData
+    from mantagrid.mocap.natnet.server import NatNetServer
 
 EMULATED_VERSION_CHOICES = ("3.0", "3.1", "4.0", "4.1")
 DEFAULT_DECODE_VERSION = "3.0"
@@ -56,8 +56,8 @@ def serve(
     ] = "127.0.0.1",
 ) -> None:
     """Run the NatNet server emulator (answers like Motive, streams NAT_FRAMEOFDATA)."""
-    from mantagrid.platform.hardware.natnet.protocol import RigidBodyPose, Version
-    from mantagrid.platform.hardware.natnet.server import (
+    from mantagrid.mocap.natnet.protocol import RigidBodyPose, Version
+    from mantagrid.mocap.natnet.server import (
         CircleTrajectory,
         NatNetServer,
         NatNetServerConfig,
@@ -147,8 +147,8 @@ def decode(
 ) -> None:
     """Print each frame of data as a JSON line (mocap frame: positions, quaternions xyzw)."""
     from mantagrid.errors import NatNetDecodeError
-    from mantagrid.platform.hardware.natnet.pcap import is_capture_file, read_udp
-    from mantagrid.platform.hardware.natnet.protocol import (
+    from mantagrid.mocap.natnet.pcap import is_capture_file, read_udp
+    from mantagrid.mocap.natnet.protocol import (
         FrameOfData,
         MessageId,
         ServerInfo,
@@ -206,7 +206,7 @@ def decode(
 
 
 def _kind(message_id: int | None) -> str:
-    from mantagrid.platform.hardware.natnet.protocol import MessageId
+    from mantagrid.mocap.natnet.protocol import MessageId
 
     if message_id is None:
         return "shorter than a NatNet header"

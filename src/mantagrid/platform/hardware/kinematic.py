@@ -2,7 +2,7 @@
 
 On the real rig the fabric moves because the actuators move, objects slide on it, and the
 motion capture sees them. In an emulated run the actuators are emulated boards and the
-motion capture is a :class:`~mantagrid.platform.hardware.natnet.server.NatNetServer`; what
+motion capture is a :class:`~mantagrid.mocap.natnet.server.NatNetServer`; what
 is missing is the fabric and the objects. :class:`KinematicWorld` supplies them:
 
 - it runs a :class:`~mantagrid.platform.mock.MockPlatform` (point masses sliding downhill on
@@ -13,7 +13,7 @@ is missing is the fabric and the objects. :class:`KinematicWorld` supplies them:
   the objects respond to what the firmware did, not to what was commanded;
 - after every step it pushes the objects' true poses, turned into the mocap frame with the
   inverse of the mocap calibration, into a
-  :class:`~mantagrid.platform.hardware.natnet.server.PushedPoses` the server streams from.
+  :class:`~mantagrid.mocap.natnet.server.PushedPoses` the server streams from.
 
 :meth:`KinematicWorld.hide` takes an object out of the stream (an occluded rigid body).
 Nothing starts at construction; :meth:`start` / :meth:`stop` (or the context manager) run
@@ -32,10 +32,10 @@ import numpy as np
 
 from mantagrid.errors import PlatformError
 from mantagrid.layout import Layout
+from mantagrid.mocap.natnet.protocol import RigidBodyPose
+from mantagrid.mocap.natnet.server import PushedPoses
+from mantagrid.mocap.tracker import MocapCalibration
 from mantagrid.platform.base import ActuatorLimits, FloatArray, Scene
-from mantagrid.platform.hardware.mocap_tracker import MocapCalibration
-from mantagrid.platform.hardware.natnet.protocol import RigidBodyPose
-from mantagrid.platform.hardware.natnet.server import PushedPoses
 from mantagrid.platform.mock import MockConfig, MockPlatform
 
 _MAX_CATCH_UP_STEPS = 5

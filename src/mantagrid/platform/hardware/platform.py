@@ -2,7 +2,7 @@
 
 :class:`HardwarePlatform` drives the boards through an
 :class:`~mantagrid.platform.hardware.actuators.ActuatorBus` and reads object poses from a
-:class:`~mantagrid.platform.hardware.mocap_tracker.MocapTracker`. It creates neither: a
+:class:`~mantagrid.mocap.tracker.MocapTracker`. It creates neither: a
 ``bus_factory`` and a ``tracker_factory`` do (the defaults open the configured serial ports
 and NatNet server; tests pass emulated ones), when the first :meth:`reset` connects.
 
@@ -53,6 +53,7 @@ from mantagrid.errors import (
     StalledActuatorError,
 )
 from mantagrid.layout import Layout
+from mantagrid.mocap.tracker import MocapConfig, MocapTracker
 from mantagrid.platform.base import (
     FloatArray,
     Observation,
@@ -64,7 +65,6 @@ from mantagrid.platform.base import (
 from mantagrid.platform.hardware.actuators import ActuatorBus, ActuatorState, StopReport
 from mantagrid.platform.hardware.board import BoardConnection
 from mantagrid.platform.hardware.config import HardwareConfig
-from mantagrid.platform.hardware.mocap_tracker import MocapConfig, MocapTracker
 from mantagrid.platform.hardware.monitors import LinkMonitor, TrackingMonitor
 from mantagrid.platform.hardware.pacing import LoopStats, Pacer
 from mantagrid.platform.hardware.platform_config import HardwarePlatformConfig

@@ -29,13 +29,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from mantagrid.errors import ConfigError, HardwareConfigError
 from mantagrid.layout import DEFAULT_PITCH_M, Layout
+from mantagrid.mocap.tracker import MocapConfig
 from mantagrid.platform.base import DEFAULT_CONTROL_PERIOD_S, DEFAULT_REST_HEIGHT_M, ActuatorLimits
 from mantagrid.platform.hardware.config import (
     HardwareConfig,
     parse_hardware_config,
     read_config_yaml,
 )
-from mantagrid.platform.hardware.mocap_tracker import MocapConfig
 
 HomingMethod = Literal["stall", "zero", "none"]
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from types import TracebackType
 
 from mantagrid.errors import ConfigError, MocapError, NatNetDecodeError, NatNetEncodeError
-from mantagrid.platform.hardware.natnet.protocol import (
+from mantagrid.mocap.natnet.protocol import (
     ConnectionInfo,
     ConnectRequest,
     Disconnect,

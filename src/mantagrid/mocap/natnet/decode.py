@@ -23,7 +23,7 @@ from collections.abc import Callable
 from typing import Any
 
 from mantagrid.errors import ConfigError, NatNetDecodeError
-from mantagrid.platform.hardware.natnet.messages import (
+from mantagrid.mocap.natnet.messages import (
     SUPPORTED_VERSIONS,
     UNRECOGNIZED_REQUEST_ALT_ID,
     AnalogData,

@@ -34,7 +34,7 @@ from types import TracebackType
 from typing import TypeVar
 
 from mantagrid.errors import ConfigError, MocapError, NatNetDecodeError
-from mantagrid.platform.hardware.natnet.protocol import (
+from mantagrid.mocap.natnet.protocol import (
     ConnectRequest,
     EchoRequest,
     EchoResponse,

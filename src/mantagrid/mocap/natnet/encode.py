@@ -15,8 +15,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from mantagrid.errors import ConfigError, NatNetEncodeError
-from mantagrid.platform.hardware.natnet.decode import HEADER, NAME_FIELD
-from mantagrid.platform.hardware.natnet.messages import (
+from mantagrid.mocap.natnet.decode import HEADER, NAME_FIELD
+from mantagrid.mocap.natnet.messages import (
     SUPPORTED_VERSIONS,
     AnalogData,
     Asset,

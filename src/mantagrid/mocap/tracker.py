@@ -1,6 +1,6 @@
 """Object poses from OptiTrack Motive over NatNet, in the platform frame.
 
-:class:`MocapTracker` wraps a :class:`~mantagrid.platform.hardware.natnet.client.NatNetClient`
+:class:`MocapTracker` wraps a :class:`~mantagrid.mocap.natnet.client.NatNetClient`
 and turns the latest frame into one :class:`~mantagrid.platform.base.TrackedPose` per
 object (the same shape the simulated tracker gives).
 
@@ -33,14 +33,14 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from mantagrid.errors import ConfigError, HardwareConfigError, MocapError
-from mantagrid.platform.base import FloatArray, TrackedPose
-from mantagrid.platform.hardware.natnet.client import (
+from mantagrid.mocap.natnet.client import (
     NatNetClient,
     NatNetClientConfig,
     ReceivedFrame,
     TrackedSighting,
 )
-from mantagrid.platform.hardware.natnet.protocol import RigidBodyPose, Version
+from mantagrid.mocap.natnet.protocol import RigidBodyPose, Version
+from mantagrid.platform.base import FloatArray, TrackedPose
 
 Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
 

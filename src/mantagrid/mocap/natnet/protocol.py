@@ -11,9 +11,9 @@ The pieces live in :mod:`.messages` (the dataclasses), :mod:`.decode` and :mod:`
 
 from __future__ import annotations
 
-from mantagrid.platform.hardware.natnet.decode import decode_packet, peek_message_id
-from mantagrid.platform.hardware.natnet.encode import ENCODERS, MAX_BODY, encode_packet
-from mantagrid.platform.hardware.natnet.messages import (
+from mantagrid.mocap.natnet.decode import decode_packet, peek_message_id
+from mantagrid.mocap.natnet.encode import ENCODERS, MAX_BODY, encode_packet
+from mantagrid.mocap.natnet.messages import (
     SUPPORTED_VERSIONS,
     AnalogData,
     Asset,

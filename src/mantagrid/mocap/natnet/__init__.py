@@ -1,0 +1,15 @@
+"""OptiTrack NatNet over UDP: wire format, capture files, a client and a server emulator.
+
+- :mod:`.protocol`: message ids, typed messages, :func:`~.protocol.decode_packet` and the
+  encoders (NatNet 2.x, 3.x and 4.x); the pieces are :mod:`.messages` (the dataclasses),
+  :mod:`.decode` and :mod:`.encode`;
+- :mod:`.pcap`: UDP payloads out of pcap / pcapng captures;
+- :mod:`.client`: a NatNet client (command socket, unicast or multicast data, a receiver
+  thread keeping the latest frame);
+- :mod:`.server`: a NatNet server emulator that answers like Motive and streams frames
+  (``mantagrid mocap serve``, and the emulated-hardware tests).
+
+Import rules: the standard library and :mod:`mantagrid.errors` only (no numpy, no other
+part of mantagrid), so it could be lifted out as a package of its own. Nothing here opens
+a socket or starts a thread at import.
+"""
