@@ -96,22 +96,38 @@ class HardwareConfigError(ConfigError):
 
 
 class MocapError(HardwareError):
-    """The motion-capture link failed: no server, stale frames, a lost rigid body."""
+    """The platform's motion capture failed: no server, no frame in time, a lost rigid body.
+
+    Raised by the tracker (:mod:`mantagrid.mocap.tracker`); when the NatNet library is the
+    cause, the :class:`NatNetError` is chained as ``__cause__`` and gives the message.
+    """
 
 
-class NatNetDecodeError(MocapError, ValueError):
+class NatNetError(MantagridError):
+    """The NatNet library (:mod:`mantagrid.mocap.natnet`) failed; the base of its errors.
+
+    Not a :class:`HardwareError`: the library decodes files and serves emulated frames too.
+    """
+
+
+class NatNetDecodeError(NatNetError, ValueError):
     """A NatNet packet is malformed or truncated, or of an unsupported version."""
+
+
+class NatNetLinkError(NatNetError):
+    """A NatNet socket failed or a wait ran out: no server answered, no frame in time, a
+    client or server used after close or started twice."""
 
 
 class ExperimentError(MantagridError):
     """An experiment name or option is unknown, or an experiment could not complete."""
 
 
-class NatNetEncodeError(MocapError, ValueError):
+class NatNetEncodeError(NatNetError, ValueError):
     """A NatNet message cannot be encoded: a value out of range, a packet over 64 KiB."""
 
 
-class CaptureFileError(MocapError, ValueError):
+class CaptureFileError(NatNetError, ValueError):
     """A pcap/pcapng capture file is malformed, truncated or of an unsupported link type."""
 
 

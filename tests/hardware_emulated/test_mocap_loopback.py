@@ -16,7 +16,7 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 
-from mantagrid.errors import HardwareConfigError, MocapError
+from mantagrid.errors import HardwareConfigError, MocapError, NatNetLinkError
 from mantagrid.mocap.natnet.client import NatNetClient, NatNetClientConfig
 from mantagrid.mocap.natnet.protocol import (
     RequestFrameOfData,
@@ -272,7 +272,7 @@ def test_a_stopped_server_makes_poses_stale_without_hanging() -> None:
             pose = tracker.poses()["puck"]
             assert time.monotonic() - start < 0.2
             assert not pose.valid
-            with pytest.raises(MocapError, match="no NatNet frame"):
+            with pytest.raises(NatNetLinkError, match="no NatNet frame"):
                 tracker.client.wait_for_frame(0.2, newer_than=tracker.client.frames_received)
         finally:
             tracker.close()
@@ -282,8 +282,10 @@ def test_a_stopped_server_makes_poses_stale_without_hanging() -> None:
 def test_no_server_raises_mocap_error_quickly() -> None:
     config = MocapConfig(command_port=free_udp_port(), objects={"puck": 1}, connect_timeout_s=0.3)
     start = time.monotonic()
-    with pytest.raises(MocapError, match="no NatNet server answered"), MocapTracker(config):
+    no_server = pytest.raises(MocapError, match="no NatNet server answered")
+    with no_server as raised, MocapTracker(config):
         pass
+    assert isinstance(raised.value.__cause__, NatNetLinkError)  # the library's error, chained
     assert time.monotonic() - start < 2.0
     assert no_natnet_threads_left()
 

@@ -9,7 +9,15 @@ from pathlib import Path
 
 import pytest
 
-from mantagrid.errors import CaptureFileError, NatNetDecodeError, NatNetEncodeError
+from mantagrid.errors import (
+    CaptureFileError,
+    HardwareError,
+    MantagridError,
+    NatNetDecodeError,
+    NatNetEncodeError,
+    NatNetError,
+    NatNetLinkError,
+)
 from mantagrid.mocap.natnet.pcap import is_capture_file, read_udp, udp_datagrams
 from mantagrid.mocap.natnet.protocol import (
     ENCODERS,
@@ -78,6 +86,14 @@ def frames(capture: list[bytes]) -> dict[int, FrameOfData]:
             assert isinstance(frame, FrameOfData)
             out[frame.frame_number] = frame
     return out
+
+
+def test_the_natnet_errors_are_the_library_s_own_not_hardware_errors() -> None:
+    for error in (NatNetDecodeError, NatNetEncodeError, CaptureFileError, NatNetLinkError):
+        assert issubclass(error, NatNetError) and issubclass(error, MantagridError)
+        assert not issubclass(error, HardwareError)
+    for error in (NatNetDecodeError, NatNetEncodeError, CaptureFileError):
+        assert issubclass(error, ValueError)
 
 
 # ---------------------------------------------------------------- the real packets

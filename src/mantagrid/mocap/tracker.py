@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from mantagrid.errors import ConfigError, HardwareConfigError, MocapError
+from mantagrid.errors import ConfigError, HardwareConfigError, MocapError, NatNetError
 from mantagrid.mocap.natnet.client import (
     NatNetClient,
     NatNetClientConfig,
@@ -227,11 +227,22 @@ class MocapTracker:
         return dict(self._ids)
 
     def start(self) -> None:
-        """Connect, resolve names, wait for the first frame; :class:`MocapError` on timeout."""
+        """Connect, resolve names, wait for the first frame; :class:`MocapError` on timeout.
+
+        A failure of the NatNet library (no server, no frame in time) is raised as a
+        :class:`MocapError` with the same message, the :class:`NatNetError` as its cause.
+        """
         if self._closed:
             raise MocapError("the mocap tracker is closed")
         if self._started:
             return
+        try:
+            self._start()
+        except NatNetError as exc:
+            raise MocapError(str(exc)) from exc
+        self._started = True
+
+    def _start(self) -> None:
         client = self._client
         client.connect(self.config.connect_timeout_s)
         by_name = {k: v for k, v in self.config.objects.items() if isinstance(v, str)}
@@ -250,7 +261,6 @@ class MocapTracker:
             raise HardwareConfigError(f"rigid body ids used by two objects: {repeated}")
         self._ids = {name: ids[name] for name in self.config.objects}
         client.wait_for_frame(self.config.first_frame_timeout_s)
-        self._started = True
 
     def poses(self, now: float | None = None) -> dict[str, TrackedPose]:
         """One pose per object at time ``now`` (the tracker's clock; default: now)."""

@@ -10,6 +10,9 @@
   (``mantagrid mocap serve``, and the emulated-hardware tests).
 
 Import rules: the standard library and :mod:`mantagrid.errors` only (no numpy, no other
-part of mantagrid), so it could be lifted out as a package of its own. Nothing here opens
-a socket or starts a thread at import.
+part of mantagrid), so it could be lifted out as a package of its own. Its errors are its
+own: :class:`~mantagrid.errors.NatNetError` and its children (decode, encode, capture file,
+link), none of them a hardware error; the tracker (:mod:`mantagrid.mocap.tracker`) turns a
+failure of the link into the platform's :class:`~mantagrid.errors.MocapError`. Nothing
+here opens a socket or starts a thread at import.
 """

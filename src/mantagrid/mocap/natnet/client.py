@@ -15,7 +15,7 @@ Transport (as Motive does it):
 - **unicast**: the server sends frames to the address the client connected from (the
   command socket), and the client sends NAT_KEEPALIVE every ``keepalive_interval_s``.
 
-Frames are accepted on either socket. Every wait has a timeout (:class:`MocapError` when
+Frames are accepted on either socket. Every wait has a timeout (:class:`NatNetLinkError` when
 it runs out), and :meth:`~NatNetClient.close` stops and joins the thread.
 """
 
@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from types import TracebackType
 from typing import TypeVar
 
-from mantagrid.errors import ConfigError, MocapError, NatNetDecodeError
+from mantagrid.errors import ConfigError, NatNetDecodeError, NatNetError, NatNetLinkError
 from mantagrid.mocap.natnet.protocol import (
     ConnectRequest,
     EchoRequest,
@@ -189,14 +189,14 @@ class NatNetClient:
     def open(self) -> None:
         """Open the sockets and start the receiver thread (idempotent)."""
         if self._closed:
-            raise MocapError("NatNet client is closed")
+            raise NatNetLinkError("NatNet client is closed")
         if self._thread is not None:
             return
         cfg = self.config
         try:
             command = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
         except OSError as exc:
-            raise MocapError(f"cannot create the NatNet command socket: {exc}") from None
+            raise NatNetLinkError(f"cannot create the NatNet command socket: {exc}") from None
         data: socket.socket | None = None
         try:
             command.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, cfg.receive_buffer_bytes)
@@ -206,10 +206,10 @@ class NatNetClient:
                 data = self._open_multicast(cfg.multicast_group)
         except OSError as exc:
             command.close()
-            raise MocapError(
+            raise NatNetLinkError(
                 f"cannot open the NatNet sockets on {cfg.local_address}: {exc}"
             ) from None
-        except MocapError:
+        except NatNetLinkError:
             command.close()
             raise
         self._command, self._data = command, data
@@ -233,7 +233,7 @@ class NatNetClient:
             try:
                 sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, membership)
             except OSError as exc:
-                raise MocapError(
+                raise NatNetLinkError(
                     f"cannot join multicast group {group} on interface {cfg.local_address}: {exc}"
                 ) from None
             sock.setblocking(False)
@@ -277,13 +277,13 @@ class NatNetClient:
         """Send a command-channel message to the server's command port."""
         sock = self._command
         if sock is None:
-            raise MocapError("NatNet client is not open (call open() or connect())")
+            raise NatNetLinkError("NatNet client is not open (call open() or connect())")
         packet = encode_packet(message, self._version or _COMMAND_VERSION)
         address = (self.config.server_address, self.config.command_port)
         try:
             sock.sendto(packet, address)
         except OSError as exc:
-            raise MocapError(f"cannot send to the NatNet server at {address}: {exc}") from None
+            raise NatNetLinkError(f"cannot send to the NatNet server at {address}: {exc}") from None
 
     def connect(self, timeout_s: float | None = None) -> ServerInfo:
         """Handshake: NAT_CONNECT until NAT_SERVERINFO arrives; returns the server info."""
@@ -300,18 +300,20 @@ class NatNetClient:
                 break
             if time.monotonic() >= deadline:
                 cfg = self.config
-                raise MocapError(
+                raise NatNetLinkError(
                     f"no NatNet server answered at {cfg.server_address}:{cfg.command_port} "
                     f"within {timeout:g} s"
                 )
         if not is_supported(self.version or info.natnet_version):
-            raise MocapError(f"the server streams NatNet {info.natnet_version}, not supported")
+            raise NatNetLinkError(f"the server streams NatNet {info.natnet_version}, not supported")
         return info
 
     def request_model_definitions(self, timeout_s: float | None = None) -> ModelDefinitions:
         """Ask for NAT_MODELDEF and wait for it (needs the version: connect first)."""
         if self._version is None:
-            raise MocapError("the NatNet version is unknown: connect() before asking for models")
+            raise NatNetLinkError(
+                "the NatNet version is unknown: connect() before asking for models"
+            )
         with self._cond:
             generation = self._model_generation
         self.send(RequestModelDefinitions())
@@ -324,7 +326,7 @@ class NatNetClient:
                 deadline,
             )
         if got is None:
-            raise MocapError("the NatNet server sent no model definitions in time")
+            raise NatNetLinkError("the NatNet server sent no model definitions in time")
         return got
 
     def echo(self, timeout_s: float | None = None) -> EchoResult:
@@ -339,7 +341,7 @@ class NatNetClient:
         with self._cond:
             got = self._wait(lambda: self._echoes.pop(key, None), deadline)
         if got is None:
-            raise MocapError("no echo response from the NatNet server in time")
+            raise NatNetLinkError("no echo response from the NatNet server in time")
         response, arrived = got
         return EchoResult(arrived - sent, response.received_ticks)
 
@@ -360,8 +362,8 @@ class NatNetClient:
         if isinstance(got, Response):
             return got
         if got is None:
-            raise MocapError(f"no response to {command!r} from the NatNet server in time")
-        raise MocapError(f"the NatNet server did not recognise the request {command!r}")
+            raise NatNetLinkError(f"no response to {command!r} from the NatNet server in time")
+        raise NatNetLinkError(f"the NatNet server did not recognise the request {command!r}")
 
     # ------------------------------------------------------------------ frames
     def latest_frame(self) -> ReceivedFrame | None:
@@ -380,7 +382,7 @@ class NatNetClient:
                 lambda: self._latest if self._frames_received > floor else None, deadline
             )
         if got is None:
-            raise MocapError(f"no NatNet frame arrived within {timeout_s:g} s")
+            raise NatNetLinkError(f"no NatNet frame arrived within {timeout_s:g} s")
         return got
 
     def last_tracked(self) -> dict[int, TrackedSighting]:
@@ -453,7 +455,7 @@ class NatNetClient:
             selector.close()
 
     def _send_quietly(self, message: Message) -> None:
-        with contextlib.suppress(MocapError):
+        with contextlib.suppress(NatNetError):
             self.send(message)
 
     def _drain(self, sock: socket.socket) -> None:

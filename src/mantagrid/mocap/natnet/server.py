@@ -28,7 +28,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from types import TracebackType
 
-from mantagrid.errors import ConfigError, MocapError, NatNetDecodeError, NatNetEncodeError
+from mantagrid.errors import ConfigError, NatNetDecodeError, NatNetEncodeError, NatNetLinkError
 from mantagrid.mocap.natnet.protocol import (
     ConnectionInfo,
     ConnectRequest,
@@ -275,13 +275,13 @@ class NatNetServer:
     def start(self) -> None:
         """Bind the sockets and start streaming in a background thread."""
         if self._thread is not None:
-            raise MocapError("the NatNet server emulator is already running")
+            raise NatNetLinkError("the NatNet server emulator is already running")
         cfg = self.config
         try:
             self._open_sockets()
         except OSError as exc:
             self._close_sockets()
-            raise MocapError(
+            raise NatNetLinkError(
                 f"cannot open the NatNet emulator's sockets on {cfg.host} "
                 f"(command port {cfg.command_port}, data port {cfg.data_port}): {exc}"
             ) from None
