@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeVar
 
 from mantagrid.errors import ConfigError, NatNetDecodeError
 from mantagrid.mocap.natnet.messages import (
@@ -66,28 +66,29 @@ from mantagrid.mocap.natnet.messages import (
     SkeletonDescription,
     UnknownDescription,
     UnrecognizedRequest,
-    Vec3,
     Version,
     VersionLike,
     as_version,
     is_supported,
 )
+from mantagrid.mocap.natnet.wire import (
+    HEADER,
+    I32,
+    NAME_FIELD,
+    SENDER_SIZE,
+    Block,
+    Cursor,
+    fixed_str,
+    tail_str,
+)
 
-HEADER = struct.Struct("<HH")
-NAME_FIELD = 256
-SENDER_SIZE = NAME_FIELD + 8
-"""sSender: a 256-byte name, the app version and the NatNet version (4 bytes each)."""
+_T = TypeVar("_T")
 
-_I32 = struct.Struct("<i")
-_U16 = struct.Struct("<H")
 _U32X2 = struct.Struct("<II")
 _U64 = struct.Struct("<Q")
 _U64X2 = struct.Struct("<QQ")
 _U64X3 = struct.Struct("<QQQ")
-_F32 = struct.Struct("<f")
 _F64 = struct.Struct("<d")
-_VEC3 = struct.Struct("<3f")
-_QUAT = struct.Struct("<4f")
 _VERSION = struct.Struct("<4B")
 _CONNECTION = struct.Struct("<QHB4B")
 _RB_HEAD = struct.Struct("<i3f4f")  # id, position, quaternion
@@ -105,122 +106,8 @@ _FP_TYPES = struct.Struct("<ii")
 _MARKER_DESC_TAIL = struct.Struct("<i3ffH")
 
 
-class _Cursor:
-    """Reads little-endian fields from ``buf[pos:end]``; running past ``end`` raises."""
-
-    __slots__ = ("buf", "end", "pos")
-
-    def __init__(self, buf: bytes, pos: int, end: int) -> None:
-        self.buf = buf
-        self.pos = pos
-        self.end = end
-
-    @property
-    def left(self) -> int:
-        return self.end - self.pos
-
-    def take(self, size: int) -> int:
-        """Claim ``size`` bytes and return where they start."""
-        pos = self.pos
-        if size > self.end - pos:
-            raise NatNetDecodeError(
-                f"truncated: {size} more bytes needed at offset {pos}, {self.end - pos} left"
-            )
-        self.pos = pos + size
-        return pos
-
-    def unpack(self, fmt: struct.Struct) -> tuple[Any, ...]:
-        return fmt.unpack_from(self.buf, self.take(fmt.size))
-
-    def i32(self) -> int:
-        value: int = _I32.unpack_from(self.buf, self.take(4))[0]
-        return value
-
-    def u16(self) -> int:
-        value: int = _U16.unpack_from(self.buf, self.take(2))[0]
-        return value
-
-    def f32(self) -> float:
-        value: float = _F32.unpack_from(self.buf, self.take(4))[0]
-        return value
-
-    def vec3(self) -> Vec3:
-        x, y, z = _VEC3.unpack_from(self.buf, self.take(12))
-        return (x, y, z)
-
-    def quat(self) -> tuple[float, float, float, float]:
-        qx, qy, qz, qw = _QUAT.unpack_from(self.buf, self.take(16))
-        return (qx, qy, qz, qw)
-
-    def count(self, what: str, min_item_size: int) -> int:
-        """An int32 count whose items (``min_item_size`` bytes at least) fit what is left."""
-        n = self.i32()
-        if n < 0 or n * min_item_size > self.end - self.pos:
-            raise NatNetDecodeError(
-                f"bad {what} count {n} at offset {self.pos - 4} ({self.end - self.pos} bytes left)"
-            )
-        return n
-
-    def cstr(self) -> str:
-        """A NUL-terminated string (UTF-8; undecodable bytes survive as surrogates)."""
-        try:
-            nul = self.buf.index(0, self.pos, self.end)
-        except ValueError:
-            raise NatNetDecodeError(f"unterminated string at offset {self.pos}") from None
-        text = self.buf[self.pos : nul].decode("utf-8", "surrogateescape")
-        self.pos = nul + 1
-        return text
-
-    def vec3s(self, n: int) -> tuple[Vec3, ...]:
-        start = self.take(12 * n)
-        flat = struct.unpack_from(f"<{3 * n}f", self.buf, start)
-        return tuple(zip(flat[0::3], flat[1::3], flat[2::3], strict=True))
-
-    def floats(self, n: int) -> tuple[float, ...]:
-        return struct.unpack_from(f"<{n}f", self.buf, self.take(4 * n))
-
-    def ints(self, n: int) -> tuple[int, ...]:
-        return struct.unpack_from(f"<{n}i", self.buf, self.take(4 * n))
-
-
-def _fixed_str(buf: bytes, start: int, size: int) -> str:
-    raw = buf[start : start + size]
-    nul = raw.find(0)
-    return (raw if nul < 0 else raw[:nul]).decode("utf-8", "surrogateescape")
-
-
-def _tail_str(buf: bytes, start: int, end: int) -> str:
-    nul = buf.find(0, start, end)
-    return buf[start : end if nul < 0 else nul].decode("utf-8", "surrogateescape")
-
-
-class _Block:
-    """The NatNet 4.1+ byte count after a block's item count: checked when the block ends."""
-
-    __slots__ = ("cursor", "size", "start", "what")
-
-    def __init__(self, cursor: _Cursor, what: str, sized: bool) -> None:
-        self.cursor = cursor
-        self.what = what
-        self.size = -1
-        self.start = 0
-        if sized:
-            size = cursor.i32()
-            if size < 0 or size > cursor.left:
-                raise NatNetDecodeError(f"bad {what} byte count {size} ({cursor.left} left)")
-            self.size = size
-            self.start = cursor.pos
-
-    def close(self) -> None:
-        if self.size >= 0 and self.cursor.pos - self.start != self.size:
-            raise NatNetDecodeError(
-                f"{self.what} block declares {self.size} bytes but holds "
-                f"{self.cursor.pos - self.start}"
-            )
-
-
 # ---------------------------------------------------------------- frame of data
-def _rigid_bodies(c: _Cursor, n: int, v: Version) -> tuple[RigidBodyPose, ...]:
+def _rigid_bodies(c: Cursor, n: int, v: Version) -> tuple[RigidBodyPose, ...]:
     if v.major >= 3:
         start = c.take(_RB_3.size * n)
         buf = c.buf
@@ -238,7 +125,7 @@ def _rigid_bodies(c: _Cursor, n: int, v: Version) -> tuple[RigidBodyPose, ...]:
     return tuple(_rigid_body_2x(c, v) for _ in range(n))
 
 
-def _rigid_body_2x(c: _Cursor, v: Version) -> RigidBodyPose:
+def _rigid_body_2x(c: Cursor, v: Version) -> RigidBodyPose:
     rid, x, y, z, qx, qy, qz, qw = c.unpack(_RB_HEAD)
     m = c.count("rigid body marker", 20)
     positions = c.vec3s(m)
@@ -258,7 +145,7 @@ def _rigid_body_min_size(v: Version) -> int:
     return _RB_HEAD.size + 4 + 4 + (2 if v >= (2, 6) else 0)
 
 
-def _labeled_markers(c: _Cursor, n: int, v: Version) -> tuple[LabeledMarker, ...]:
+def _labeled_markers(c: Cursor, n: int, v: Version) -> tuple[LabeledMarker, ...]:
     if v.major >= 3:
         fmt = _LABELED_3
     elif v >= (2, 6):
@@ -277,7 +164,7 @@ def _labeled_markers(c: _Cursor, n: int, v: Version) -> tuple[LabeledMarker, ...
     return tuple(out)
 
 
-def _analog(c: _Cursor, what: str) -> AnalogData:
+def _analog(c: Cursor, what: str) -> AnalogData:
     ident = c.i32()
     n_channels = c.count(f"{what} channel", 4)
     channels = []
@@ -287,7 +174,7 @@ def _analog(c: _Cursor, what: str) -> AnalogData:
     return AnalogData(ident, tuple(channels))
 
 
-def _asset(c: _Cursor) -> Asset:
+def _asset(c: Cursor) -> Asset:
     ident = c.i32()
     n = c.count("asset rigid body", _ASSET_RB.size)
     bodies = []
@@ -302,69 +189,71 @@ def _asset(c: _Cursor) -> Asset:
     return Asset(ident, tuple(bodies), tuple(markers))
 
 
-def _decode_frame(c: _Cursor, v: Version) -> FrameOfData:
+def _block(c: Cursor, what: str, min_item_size: int, sized: bool, read: Callable[[int], _T]) -> _T:
+    """A counted block: its count, its 4.1+ byte count, ``read(count)``, the size check."""
+    n = c.count(what, min_item_size)
+    block = Block(c, what, sized)
+    items = read(n)
+    block.close()
+    return items
+
+
+def _marker_sets(c: Cursor, n: int) -> tuple[MarkerSet, ...]:
+    return tuple(MarkerSet(c.cstr(), c.vec3s(c.count("marker", 12))) for _ in range(n))
+
+
+def _skeletons(c: Cursor, n: int, v: Version) -> tuple[Skeleton, ...]:
+    items = []
+    for _ in range(n):
+        ident = c.i32()
+        bones = c.count("skeleton rigid body", _rigid_body_min_size(v))
+        items.append(Skeleton(ident, _rigid_bodies(c, bones, v)))
+    return tuple(items)
+
+
+def _decode_frame(c: Cursor, v: Version) -> FrameOfData:
     """The body of a NAT_FRAMEOFDATA packet."""
     sized = v >= (4, 1)
-    (frame_number,) = c.unpack(_I32)
-
-    n = c.count("marker set", 5)
-    block = _Block(c, "marker set", sized)
-    marker_sets = []
-    for _ in range(n):
-        name = c.cstr()
-        marker_sets.append(MarkerSet(name, c.vec3s(c.count("marker", 12))))
-    block.close()
-
-    n = c.count("unlabeled marker", 12)
-    block = _Block(c, "unlabeled marker", sized)
-    unlabeled = c.vec3s(n)
-    block.close()
-
-    n = c.count("rigid body", _rigid_body_min_size(v))
-    block = _Block(c, "rigid body", sized)
-    rigid_bodies = _rigid_bodies(c, n, v)
-    block.close()
-
+    (frame_number,) = c.unpack(I32)
+    marker_sets = _block(c, "marker set", 5, sized, lambda n: _marker_sets(c, n))
+    unlabeled = _block(c, "unlabeled marker", 12, sized, c.vec3s)
+    rb_size = _rigid_body_min_size(v)
+    rigid_bodies = _block(c, "rigid body", rb_size, sized, lambda n: _rigid_bodies(c, n, v))
     skeletons: tuple[Skeleton, ...] = ()
     if v >= (2, 1):
-        n = c.count("skeleton", 8)
-        block = _Block(c, "skeleton", sized)
-        items = []
-        for _ in range(n):
-            ident = c.i32()
-            bones = c.count("skeleton rigid body", _rigid_body_min_size(v))
-            items.append(Skeleton(ident, _rigid_bodies(c, bones, v)))
-        skeletons = tuple(items)
-        block.close()
-
+        skeletons = _block(c, "skeleton", 8, sized, lambda n: _skeletons(c, n, v))
     assets: tuple[Asset, ...] = ()
     if v >= (4, 1):
-        n = c.count("asset", 12)
-        block = _Block(c, "asset", sized)
-        assets = tuple(_asset(c) for _ in range(n))
-        block.close()
-
+        assets = _block(c, "asset", 12, sized, lambda n: tuple(_asset(c) for _ in range(n)))
     labeled: tuple[LabeledMarker, ...] = ()
     if v >= (2, 3):
-        n = c.count("labeled marker", 20)
-        block = _Block(c, "labeled marker", sized)
-        labeled = _labeled_markers(c, n, v)
-        block.close()
-
+        labeled = _block(c, "labeled marker", 20, sized, lambda n: _labeled_markers(c, n, v))
     force_plates: tuple[AnalogData, ...] = ()
     if v >= (2, 9):
-        n = c.count("force plate", 8)
-        block = _Block(c, "force plate", sized)
-        force_plates = tuple(_analog(c, "force plate") for _ in range(n))
-        block.close()
-
+        force_plates = _block(
+            c, "force plate", 8, sized, lambda n: tuple(_analog(c, "force plate") for _ in range(n))
+        )
     devices: tuple[AnalogData, ...] = ()
     if v >= (2, 11):
-        n = c.count("device", 8)
-        block = _Block(c, "device", sized)
-        devices = tuple(_analog(c, "device") for _ in range(n))
-        block.close()
+        devices = _block(
+            c, "device", 8, sized, lambda n: tuple(_analog(c, "device") for _ in range(n))
+        )
+    return FrameOfData(
+        frame_number=frame_number,
+        rigid_bodies=rigid_bodies,
+        marker_sets=marker_sets,
+        unlabeled_markers=unlabeled,
+        skeletons=skeletons,
+        assets=assets,
+        labeled_markers=labeled,
+        force_plates=force_plates,
+        devices=devices,
+        **_frame_suffix(c, v),
+    )
 
+
+def _frame_suffix(c: Cursor, v: Version) -> dict[str, Any]:
+    """What follows a frame's blocks: latency, timecode, timestamps, params, end tag."""
     latency = c.f32() if v.major < 3 else 0.0
     timecode, timecode_sub = c.unpack(_U32X2)
     timestamp = c.unpack(_F64)[0] if v >= (2, 7) else c.f32()
@@ -376,36 +265,27 @@ def _decode_frame(c: _Cursor, v: Version) -> FrameOfData:
         precision_s, precision_frac = c.unpack(_U32X2)
     params = c.u16()
     end_tag = c.i32()
-    return FrameOfData(
-        frame_number=frame_number,
-        timestamp_s=timestamp,
-        rigid_bodies=rigid_bodies,
-        marker_sets=tuple(marker_sets),
-        unlabeled_markers=unlabeled,
-        skeletons=skeletons,
-        assets=assets,
-        labeled_markers=labeled,
-        force_plates=force_plates,
-        devices=devices,
-        software_latency_s=latency,
-        timecode=timecode,
-        timecode_subframe=timecode_sub,
-        camera_mid_exposure_ticks=mid_exposure,
-        camera_data_received_ticks=data_received,
-        transmit_ticks=transmit,
-        precision_timestamp_s=precision_s,
-        precision_timestamp_frac=precision_frac,
-        params=params,
-        end_tag=end_tag,
-    )
+    return {
+        "timestamp_s": timestamp,
+        "software_latency_s": latency,
+        "timecode": timecode,
+        "timecode_subframe": timecode_sub,
+        "camera_mid_exposure_ticks": mid_exposure,
+        "camera_data_received_ticks": data_received,
+        "transmit_ticks": transmit,
+        "precision_timestamp_s": precision_s,
+        "precision_timestamp_frac": precision_frac,
+        "params": params,
+        "end_tag": end_tag,
+    }
 
 
 # ---------------------------------------------------------------- model definitions
-def _names(c: _Cursor, n: int) -> tuple[str, ...]:
+def _names(c: Cursor, n: int) -> tuple[str, ...]:
     return tuple(c.cstr() for _ in range(n))
 
 
-def _rigid_body_description(c: _Cursor, v: Version) -> RigidBodyDescription:
+def _rigid_body_description(c: Cursor, v: Version) -> RigidBodyDescription:
     name = c.cstr()
     ident, parent, ox, oy, oz = c.unpack(_RB_DESC_HEAD)
     orientation = c.quat() if v >= (4, 2) else (0.0, 0.0, 0.0, 1.0)
@@ -422,14 +302,14 @@ def _rigid_body_description(c: _Cursor, v: Version) -> RigidBodyDescription:
     return RigidBodyDescription(name, ident, parent, (ox, oy, oz), markers, orientation)
 
 
-def _skeleton_description(c: _Cursor, v: Version) -> SkeletonDescription:
+def _skeleton_description(c: Cursor, v: Version) -> SkeletonDescription:
     name = c.cstr()
     ident = c.i32()
     n = c.count("skeleton bone", 21)
     return SkeletonDescription(name, ident, tuple(_rigid_body_description(c, v) for _ in range(n)))
 
 
-def _force_plate_description(c: _Cursor, v: Version) -> ForcePlateDescription:
+def _force_plate_description(c: Cursor, v: Version) -> ForcePlateDescription:
     if v.major < 3:
         raise NatNetDecodeError("force plate descriptions are decoded from NatNet 3.0 on only")
     ident = c.i32()
@@ -447,7 +327,7 @@ def _force_plate_description(c: _Cursor, v: Version) -> ForcePlateDescription:
     )  # fmt: skip
 
 
-def _device_description(c: _Cursor, v: Version) -> DeviceDescription:
+def _device_description(c: Cursor, v: Version) -> DeviceDescription:
     if v.major < 3:
         raise NatNetDecodeError("device descriptions are decoded from NatNet 3.0 on only")
     ident = c.i32()
@@ -458,12 +338,12 @@ def _device_description(c: _Cursor, v: Version) -> DeviceDescription:
     return DeviceDescription(ident, name, serial, device_type, channel_type, channels)
 
 
-def _camera_description(c: _Cursor, v: Version) -> CameraDescription:
+def _camera_description(c: Cursor, v: Version) -> CameraDescription:
     name = c.cstr()
     return CameraDescription(name, c.vec3(), c.quat())
 
 
-def _asset_description(c: _Cursor, v: Version) -> AssetDescription:
+def _asset_description(c: Cursor, v: Version) -> AssetDescription:
     name = c.cstr()
     asset_type = c.i32()
     ident = c.i32()
@@ -478,12 +358,12 @@ def _asset_description(c: _Cursor, v: Version) -> AssetDescription:
     return AssetDescription(name, asset_type, ident, bodies, tuple(markers))
 
 
-def _marker_set_description(c: _Cursor, v: Version) -> MarkerSetDescription:
+def _marker_set_description(c: Cursor, v: Version) -> MarkerSetDescription:
     name = c.cstr()
     return MarkerSetDescription(name, _names(c, c.count("marker name", 1)))
 
 
-_DESCRIPTION_DECODERS: dict[int, Callable[[_Cursor, Version], DataDescription]] = {
+_DESCRIPTION_DECODERS: dict[int, Callable[[Cursor, Version], DataDescription]] = {
     DataDescriptionType.MARKER_SET: _marker_set_description,
     DataDescriptionType.RIGID_BODY: _rigid_body_description,
     DataDescriptionType.SKELETON: _skeleton_description,
@@ -494,14 +374,14 @@ _DESCRIPTION_DECODERS: dict[int, Callable[[_Cursor, Version], DataDescription]] 
 }
 
 
-def _decode_model_definitions(c: _Cursor, v: Version) -> ModelDefinitions:
+def _decode_model_definitions(c: Cursor, v: Version) -> ModelDefinitions:
     """The body of a NAT_MODELDEF packet."""
     sized = v >= (4, 1)
     n = c.count("dataset", 8 if sized else 4)
     datasets: list[DataDescription] = []
     for _ in range(n):
         kind = c.i32()
-        block = _Block(c, f"dataset type {kind}", sized)
+        block = Block(c, f"dataset type {kind}", sized)
         decoder = _DESCRIPTION_DECODERS.get(kind)
         if decoder is None:
             if not sized:
@@ -518,8 +398,8 @@ def _decode_model_definitions(c: _Cursor, v: Version) -> ModelDefinitions:
 def _sender(buf: bytes, start: int, end: int) -> tuple[str, Version, Version]:
     size = end - start
     if size < SENDER_SIZE:
-        return _tail_str(buf, start, end), Version(0), Version(0)
-    name = _fixed_str(buf, start, NAME_FIELD)
+        return tail_str(buf, start, end), Version(0), Version(0)
+    name = fixed_str(buf, start, NAME_FIELD)
     app = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD))
     natnet = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD + 4))
     if natnet == Version(0) and size >= SENDER_SIZE + 5 and buf[start + SENDER_SIZE] == 0:
@@ -533,7 +413,7 @@ def _server_info(buf: bytes, start: int, end: int) -> ServerInfo:
         raise NatNetDecodeError(
             f"server info body is {end - start} bytes, at least {SENDER_SIZE} expected"
         )
-    name = _fixed_str(buf, start, NAME_FIELD)
+    name = fixed_str(buf, start, NAME_FIELD)
     app = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD))
     natnet = Version(*_VERSION.unpack_from(buf, start + NAME_FIELD + 4))
     connection = None
@@ -596,12 +476,12 @@ def _message_name(message_id: int) -> str:
 def _decode_body(message_id: int, buf: bytes, end: int, v: Version) -> Message:
     start = HEADER.size
     if message_id == MessageId.FRAMEOFDATA:
-        cursor = _Cursor(buf, start, end)
+        cursor = Cursor(buf, start, end)
         frame = _decode_frame(cursor, v)
         _no_leftovers(cursor, "frame")
         return frame
     if message_id == MessageId.MODELDEF:
-        cursor = _Cursor(buf, start, end)
+        cursor = Cursor(buf, start, end)
         defs = _decode_model_definitions(cursor, v)
         _no_leftovers(cursor, "model definitions")
         return defs
@@ -612,13 +492,13 @@ def _decode_body(message_id: int, buf: bytes, end: int, v: Version) -> Message:
     if message_id == MessageId.DISCOVERY:
         return DiscoveryRequest(*_sender(buf, start, end))
     if message_id == MessageId.REQUEST:
-        return Request(_tail_str(buf, start, end))
+        return Request(tail_str(buf, start, end))
     if message_id == MessageId.RESPONSE:
         if end - start == 4:
-            return Response(code=_I32.unpack_from(buf, start)[0])
-        return Response(text=_tail_str(buf, start, end))
+            return Response(code=I32.unpack_from(buf, start)[0])
+        return Response(text=tail_str(buf, start, end))
     if message_id == MessageId.MESSAGESTRING:
-        return MessageString(_tail_str(buf, start, end))
+        return MessageString(tail_str(buf, start, end))
     if message_id == MessageId.ECHOREQUEST:
         _need(buf, start, end, 8, "echo request")
         return EchoRequest(_U64.unpack_from(buf, start)[0])
@@ -631,7 +511,7 @@ def _decode_body(message_id: int, buf: bytes, end: int, v: Version) -> Message:
     raise NatNetDecodeError(f"unknown message id {message_id}")
 
 
-def _no_leftovers(cursor: _Cursor, what: str) -> None:
+def _no_leftovers(cursor: Cursor, what: str) -> None:
     if cursor.left:
         raise NatNetDecodeError(
             f"{cursor.left} bytes left after the end of the {what} (wrong NatNet version?)"

@@ -15,7 +15,6 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from mantagrid.errors import ConfigError, NatNetEncodeError
-from mantagrid.mocap.natnet.decode import HEADER, NAME_FIELD
 from mantagrid.mocap.natnet.messages import (
     SUPPORTED_VERSIONS,
     AnalogData,
@@ -55,6 +54,7 @@ from mantagrid.mocap.natnet.messages import (
     as_version,
     is_supported,
 )
+from mantagrid.mocap.natnet.wire import HEADER, NAME_FIELD
 
 MAX_BODY = 0xFFFF
 """The body length is a uint16: no NatNet packet body can be longer."""
