@@ -22,8 +22,8 @@ import statistics
 import time
 from typing import Any
 
-from mantagrid.platform.hardware.actuators import ActuatorBus
-from mantagrid.platform.hardware.config import parse_hardware_config
+from mantagrid.drivers.bus import ActuatorBus
+from mantagrid.drivers.config import parse_hardware_config
 from mantagrid.platform.hardware.emulator import EmulatedBoard, build_emulator
 
 

@@ -36,6 +36,10 @@ pytest.importorskip("serial")
 from typer.testing import CliRunner
 
 from mantagrid.cli import app
+from mantagrid.drivers.board import SerialTransport, open_serial
+from mantagrid.drivers.bus import ActuatorBus, ActuatorState
+from mantagrid.drivers.config import HardwareConfig
+from mantagrid.drivers.protocol import parse_request
 from mantagrid.errors import (
     BoardDisconnectedError,
     ConfigError,
@@ -54,9 +58,6 @@ from mantagrid.mocap.tracker import MocapCalibration
 from mantagrid.objects import get_object
 from mantagrid.platform.base import Observation, PlacedObject, Scene
 from mantagrid.platform.checks import check_platform
-from mantagrid.platform.hardware.actuators import ActuatorBus, ActuatorState
-from mantagrid.platform.hardware.board import SerialTransport, open_serial
-from mantagrid.platform.hardware.config import HardwareConfig
 from mantagrid.platform.hardware.emulator import EmulatedBoard, build_target
 from mantagrid.platform.hardware.kinematic import (
     KinematicWorld,
@@ -69,7 +70,6 @@ from mantagrid.platform.hardware.platform_config import (
     load_platform_config,
     parse_platform_config,
 )
-from mantagrid.platform.hardware.serial_protocol import parse_request
 from mantagrid.platform.mock import MockConfig
 from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach

@@ -20,6 +20,19 @@ import pytest
 
 pytest.importorskip("serial")
 
+from mantagrid.drivers.board import (
+    BoardConnection,
+    SerialTransport,
+    open_serial,
+)
+from mantagrid.drivers.bus import ActuatorBus
+from mantagrid.drivers.config import HardwareConfig, parse_hardware_config
+from mantagrid.drivers.protocol import (
+    AxisFlag,
+    Reply,
+    encode_request,
+    parse_request,
+)
 from mantagrid.errors import (
     BoardDisconnectedError,
     BoardError,
@@ -27,22 +40,9 @@ from mantagrid.errors import (
     EncoderFaultError,
     StalledActuatorError,
 )
-from mantagrid.platform.hardware.actuators import ActuatorBus
-from mantagrid.platform.hardware.board import (
-    BoardConnection,
-    SerialTransport,
-    open_serial,
-)
-from mantagrid.platform.hardware.config import HardwareConfig, parse_hardware_config
 from mantagrid.platform.hardware.emulator import (
     EmulatedBoard,
     build_target,
-)
-from mantagrid.platform.hardware.serial_protocol import (
-    AxisFlag,
-    Reply,
-    encode_request,
-    parse_request,
 )
 
 pytestmark = [

@@ -9,13 +9,13 @@ from typing import Any
 import pytest
 import yaml
 
-from mantagrid.errors import HardwareConfigError
-from mantagrid.layout import Layout
-from mantagrid.platform.hardware.config import (
+from mantagrid.drivers.config import (
     HardwareConfig,
     load_hardware_config,
     parse_hardware_config,
 )
+from mantagrid.errors import HardwareConfigError
+from mantagrid.layout import Layout
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "hardware" / "platform-2x2.yaml"
 

@@ -8,8 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mantagrid.errors import FrameChecksumError, SerialProtocolError
-from mantagrid.platform.hardware.serial_protocol import (
+from mantagrid.drivers.protocol import (
     MAX_SEQ,
     AxisFlag,
     ReadyLine,
@@ -28,6 +27,7 @@ from mantagrid.platform.hardware.serial_protocol import (
     split_frame,
     um_to_metres,
 )
+from mantagrid.errors import FrameChecksumError, SerialProtocolError
 
 
 def test_crc8_check_value() -> None:

@@ -14,8 +14,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+from mantagrid.drivers.bus import ActuatorBus
 from mantagrid.platform.base import PlatformEvent, TrackedPose
-from mantagrid.platform.hardware.actuators import ActuatorBus
 
 FRAME_COUNTERS = (
     "checksum_errors",

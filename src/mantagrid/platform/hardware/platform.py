@@ -1,7 +1,7 @@
 """The real platform behind the Platform contract: actuator boards and motion capture.
 
 :class:`HardwarePlatform` drives the boards through an
-:class:`~mantagrid.platform.hardware.actuators.ActuatorBus` and reads object poses from a
+:class:`~mantagrid.drivers.bus.ActuatorBus` and reads object poses from a
 :class:`~mantagrid.mocap.tracker.MocapTracker`. It creates neither: a
 ``bus_factory`` and a ``tracker_factory`` do (the defaults open the configured serial ports
 and NatNet server; tests pass emulated ones), when the first :meth:`reset` connects.
@@ -42,6 +42,10 @@ from typing import Any
 
 import numpy as np
 
+from mantagrid.drivers.board import BoardConnection
+from mantagrid.drivers.bus import ActuatorBus, ActuatorState, StopReport
+from mantagrid.drivers.config import HardwareConfig
+from mantagrid.drivers.protocol import AxisFlag
 from mantagrid.errors import (
     BoardDisconnectedError,
     BoardError,
@@ -62,13 +66,9 @@ from mantagrid.platform.base import (
     Scene,
     TrackedPose,
 )
-from mantagrid.platform.hardware.actuators import ActuatorBus, ActuatorState, StopReport
-from mantagrid.platform.hardware.board import BoardConnection
-from mantagrid.platform.hardware.config import HardwareConfig
 from mantagrid.platform.hardware.monitors import LinkMonitor, TrackingMonitor
 from mantagrid.platform.hardware.pacing import LoopStats, Pacer
 from mantagrid.platform.hardware.platform_config import HardwarePlatformConfig
-from mantagrid.platform.hardware.serial_protocol import AxisFlag
 
 log = logging.getLogger(__name__)
 

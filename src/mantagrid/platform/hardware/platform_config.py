@@ -27,15 +27,15 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from mantagrid.errors import ConfigError, HardwareConfigError
-from mantagrid.layout import DEFAULT_PITCH_M, Layout
-from mantagrid.mocap.tracker import MocapConfig
-from mantagrid.platform.base import DEFAULT_CONTROL_PERIOD_S, DEFAULT_REST_HEIGHT_M, ActuatorLimits
-from mantagrid.platform.hardware.config import (
+from mantagrid.drivers.config import (
     HardwareConfig,
     parse_hardware_config,
     read_config_yaml,
 )
+from mantagrid.errors import ConfigError, HardwareConfigError
+from mantagrid.layout import DEFAULT_PITCH_M, Layout
+from mantagrid.mocap.tracker import MocapConfig
+from mantagrid.platform.base import DEFAULT_CONTROL_PERIOD_S, DEFAULT_REST_HEIGHT_M, ActuatorLimits
 
 HomingMethod = Literal["stall", "zero", "none"]
 

@@ -38,16 +38,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Protocol
 
-from mantagrid.errors import (
-    BoardDisconnectedError,
-    BoardError,
-    BoardRefusedError,
-    FrameChecksumError,
-    SerialProtocolError,
-    require_extra,
-)
-from mantagrid.platform.hardware.config import AxisConfig, BoardConfig, TimeoutConfig
-from mantagrid.platform.hardware.serial_protocol import (
+from mantagrid.drivers.config import AxisConfig, BoardConfig, TimeoutConfig
+from mantagrid.drivers.protocol import (
     FIRMWARE_MAJOR,
     FRAME_ERROR_CODES,
     LATCHED_FAULTS,
@@ -64,6 +56,14 @@ from mantagrid.platform.hardware.serial_protocol import (
     parse_line,
     parse_state,
     um_to_metres,
+)
+from mantagrid.errors import (
+    BoardDisconnectedError,
+    BoardError,
+    BoardRefusedError,
+    FrameChecksumError,
+    SerialProtocolError,
+    require_extra,
 )
 
 POLL_TIMEOUT_S = 0.01

@@ -26,6 +26,20 @@ from pathlib import Path
 from types import TracebackType
 from typing import Literal, TypeVar
 
+from mantagrid.drivers.board import (
+    AxisState,
+    BoardConnection,
+    PendingRequest,
+    TransportFactory,
+    open_serial,
+)
+from mantagrid.drivers.config import (
+    AxisConfig,
+    BoardConfig,
+    HardwareConfig,
+    load_hardware_config,
+)
+from mantagrid.drivers.protocol import AxisFlag, flag_names
 from mantagrid.errors import (
     BoardDisconnectedError,
     BoardError,
@@ -35,20 +49,6 @@ from mantagrid.errors import (
     SerialProtocolError,
     StalledActuatorError,
 )
-from mantagrid.platform.hardware.board import (
-    AxisState,
-    BoardConnection,
-    PendingRequest,
-    TransportFactory,
-    open_serial,
-)
-from mantagrid.platform.hardware.config import (
-    AxisConfig,
-    BoardConfig,
-    HardwareConfig,
-    load_hardware_config,
-)
-from mantagrid.platform.hardware.serial_protocol import AxisFlag, flag_names
 
 T = TypeVar("T")
 
@@ -110,7 +110,7 @@ class BoardHealth:
     connected: bool
     saw_ready: bool
     counters: Mapping[str, int]
-    """The driver's link counters (see :class:`~mantagrid.platform.hardware.board.LinkCounters`)."""
+    """The driver's link counters (see :class:`~mantagrid.drivers.board.LinkCounters`)."""
     firmware_counters: Mapping[str, int] | None
     """The board's own counters (cks, mal, unk, ovf, ref, wdt) when asked for and reachable."""
     flags: Mapping[int, tuple[str, ...]]

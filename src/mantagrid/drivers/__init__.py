@@ -1,0 +1,1 @@
+"""The actuator-board driver: the serial protocol, one board's connection, the bus."""
