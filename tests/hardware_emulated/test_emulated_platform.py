@@ -36,9 +36,9 @@ pytest.importorskip("serial")
 from typer.testing import CliRunner
 
 from mantagrid.cli import app
-from mantagrid.drivers.board import SerialTransport, open_serial
 from mantagrid.drivers.bus import ActuatorBus, ActuatorState
 from mantagrid.drivers.config import HardwareConfig
+from mantagrid.drivers.link import SerialTransport, open_serial
 from mantagrid.drivers.protocol import parse_request
 from mantagrid.errors import (
     BoardDisconnectedError,

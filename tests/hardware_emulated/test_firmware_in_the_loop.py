@@ -20,13 +20,10 @@ import pytest
 
 pytest.importorskip("serial")
 
-from mantagrid.drivers.board import (
-    BoardConnection,
-    SerialTransport,
-    open_serial,
-)
+from mantagrid.drivers.board import BoardConnection
 from mantagrid.drivers.bus import ActuatorBus
 from mantagrid.drivers.config import HardwareConfig, parse_hardware_config
+from mantagrid.drivers.link import SerialTransport, open_serial
 from mantagrid.drivers.protocol import (
     AxisFlag,
     Reply,
@@ -165,7 +162,7 @@ def test_identify(emulator: Path, transport: str) -> None:
         config = hardware_config([board_entry("A3", board.url, [3, 4])])
         conn = BoardConnection(config.boards[0], timeouts=config.timeouts)
         with conn:
-            assert conn.saw_ready
+            assert conn.link.saw_ready
             assert conn.identity is not None
             assert (conn.identity.board_id, conn.identity.firmware, conn.identity.axes) == (
                 "A3",
@@ -175,7 +172,7 @@ def test_identify(emulator: Path, transport: str) -> None:
             states = conn.read_state()
             assert [s.axis for s in states] == [0, 1]
             assert all(AxisFlag.NOT_HOMED in s.flags for s in states)
-            assert conn.counters.timeouts == 0
+            assert conn.link.counters.timeouts == 0
 
 
 def test_wrong_board_on_the_port(emulator: Path) -> None:
@@ -252,7 +249,7 @@ def test_soft_limits_refused_by_firmware_and_never_sent(emulator: Path, recorder
             conn = bus.connections["A0"]
             # The firmware got the YAML limits (LIM) and refuses beyond them on its own.
             with pytest.raises(BoardRefusedError, match="LIMIT") as refused:
-                conn.request("TGT", 0, 350000)
+                conn.link.request("TGT", 0, 350000)
             assert refused.value.code == "LIMIT" and refused.value.axis == 0
             # The driver clamps instead of sending it, and says so.
             before = len(made[0].written)
@@ -262,8 +259,8 @@ def test_soft_limits_refused_by_firmware_and_never_sent(emulator: Path, recorder
             sent = [parse_request(w) for w in made[0].written[before:]]
             targets = [r for r in sent if r.command == "TGT"]
             assert [r.args for r in targets] == [("0", "300000")]
-            assert conn.counters.clamped_targets == 1
-            assert conn.counters.refused == 1
+            assert conn.link.counters.clamped_targets == 1
+            assert conn.link.counters.refused == 1
 
 
 def test_checksum_errors_survived(emulator: Path, recorder: Any) -> None:
@@ -275,16 +272,16 @@ def test_checksum_errors_survived(emulator: Path, recorder: Any) -> None:
             # A corrupted frame sent raw: the board answers CHECKSUM and counts it.
             frame = bytearray(encode_request(999, "ID"))
             frame[0] = ord("8")
-            conn.write_raw(bytes(frame))
-            reply = conn.read_reply_raw(timeout_s=1.0)
+            conn.link.write_raw(bytes(frame))
+            reply = conn.link.read_reply_raw(timeout_s=1.0)
             assert isinstance(reply, Reply) and reply.code == "CHECKSUM"
             assert conn.identify().board_id == "A0"
             assert conn.firmware_counters()["cks"] == 1
             # A frame damaged on its way: the driver sends it again and carries on.
             corrupt.append(True)
             assert conn.read_state()
-            assert conn.counters.damaged_requests == 1
-            assert conn.counters.retries == 1
+            assert conn.link.counters.damaged_requests == 1
+            assert conn.link.counters.retries == 1
             assert conn.firmware_counters()["cks"] == 2
             assert bus.health()["A0"].counters["damaged_requests"] == 1
 
@@ -365,7 +362,7 @@ def test_reconnect_resets_the_board(emulator: Path) -> None:
             conn.zero(0, 0.0)
             assert conn.read_state()[0].homed
             conn.reconnect()
-            assert conn.saw_ready and conn.counters.reconnects == 1
+            assert conn.link.saw_ready and conn.link.counters.reconnects == 1
             assert not conn.read_state()[0].homed  # an Uno resets when its port opens
 
 
@@ -378,14 +375,14 @@ def test_board_without_reset_on_open(emulator: Path) -> None:
         conn = BoardConnection(config.boards[0], timeouts=config.timeouts)
         started = time.monotonic()
         with conn:
-            assert not conn.saw_ready
+            assert not conn.link.saw_ready
             assert conn.identify().board_id == "A0"
         assert time.monotonic() - started < 1.0
         # Expecting a reset that does not come costs ready_s, then ID finds the board.
         entry["resets_on_open"] = True
         config = hardware_config([entry], timeouts={"ready_s": 0.3, "reply_s": 0.2})
         with BoardConnection(config.boards[0], timeouts=config.timeouts) as conn:
-            assert not conn.saw_ready
+            assert not conn.link.saw_ready
             assert conn.identity is not None and conn.identity.board_id == "A0"
 
 

@@ -26,19 +26,14 @@ from pathlib import Path
 from types import TracebackType
 from typing import Literal, TypeVar
 
-from mantagrid.drivers.board import (
-    AxisState,
-    BoardConnection,
-    PendingRequest,
-    TransportFactory,
-    open_serial,
-)
+from mantagrid.drivers.board import AxisState, BoardConnection
 from mantagrid.drivers.config import (
     AxisConfig,
     BoardConfig,
     HardwareConfig,
     load_hardware_config,
 )
+from mantagrid.drivers.link import PendingRequest, TransportFactory, open_serial
 from mantagrid.drivers.protocol import AxisFlag, flag_names
 from mantagrid.errors import (
     BoardDisconnectedError,
@@ -110,7 +105,7 @@ class BoardHealth:
     connected: bool
     saw_ready: bool
     counters: Mapping[str, int]
-    """The driver's link counters (see :class:`~mantagrid.drivers.board.LinkCounters`)."""
+    """The driver's link counters (see :class:`~mantagrid.drivers.link.LinkCounters`)."""
     firmware_counters: Mapping[str, int] | None
     """The board's own counters (cks, mal, unk, ovf, ref, wdt) when asked for and reachable."""
     flags: Mapping[int, tuple[str, ...]]
@@ -300,7 +295,7 @@ class ActuatorBus:
         unreachable: dict[str, str] = {}
         for conn in self.connections.values():
             try:
-                pending[conn.board_id] = conn.submit("STOP", retry=True)
+                pending[conn.board_id] = conn.submit_stop()
             except (HardwareError, SerialProtocolError) as exc:
                 unreachable[conn.board_id] = str(exc)
         stopped = []
@@ -339,7 +334,7 @@ class ActuatorBus:
                 try:
                     firmware = conn.firmware_counters()
                 except (HardwareError, SerialProtocolError) as exc:
-                    conn.last_error = str(exc)
+                    conn.link.last_error = str(exc)
             flags = {
                 conn.config.axes[index].actuator: flag_names(value)
                 for index, value in conn.last_flags.items()
@@ -348,11 +343,11 @@ class ActuatorBus:
                 board_id=board_id,
                 port=conn.port,
                 connected=conn.connected,
-                saw_ready=conn.saw_ready,
-                counters=conn.counters.as_dict(),
+                saw_ready=conn.link.saw_ready,
+                counters=conn.link.counters.as_dict(),
                 firmware_counters=firmware,
                 flags=flags,
-                last_error=conn.last_error,
+                last_error=conn.link.last_error,
             )
         return report
 

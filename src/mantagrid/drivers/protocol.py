@@ -57,6 +57,20 @@ ERROR_CODES = frozenset(
 FRAME_ERROR_CODES = frozenset({"CHECKSUM", "MALFORMED", "OVERFLOW"})
 """Codes meaning the request arrived damaged (worth sending again), not that it was refused."""
 
+ERROR_HINTS = {
+    "NOTHOMED": "; home the axis (HOME) or declare its position (ZERO) first",
+    "FAULT": "; clear the fault (CLR) and enable the axis (EN) once the cause is fixed",
+    "DISABLED": "; enable the axis (EN) first",
+    "LIMIT": "; the value is outside the soft limits",
+    "BUSY": "; the axis is homing",
+}
+"""What to do about a refusal, appended to its message (see :func:`explain_error`)."""
+
+
+def explain_error(code: str | None) -> str:
+    """The hint for an ``ERR`` code (``"; ..."``), or ``""`` when there is none."""
+    return ERROR_HINTS.get(code or "", "")
+
 
 class AxisFlag(enum.IntFlag):
     """Status bits of one axis, as reported by ``ST`` (two hex digits)."""

@@ -38,12 +38,12 @@ class LinkMonitor:
 
     def baseline(self, bus: ActuatorBus) -> None:
         """Take the present counters as the reference (nothing to report)."""
-        self._seen = {b: c.counters.as_dict() for b, c in bus.connections.items()}
+        self._seen = {b: c.link.counters.as_dict() for b, c in bus.connections.items()}
 
     def events(self, bus: ActuatorBus, time_s: float) -> list[PlatformEvent]:
         out: list[PlatformEvent] = []
         for board_id, conn in bus.connections.items():
-            now = conn.counters.as_dict()
+            now = conn.link.counters.as_dict()
             before = self._seen.get(board_id, {})
             self._seen[board_id] = now
             delta = {k: now[k] - before.get(k, 0) for k in FRAME_COUNTERS}

@@ -510,7 +510,4 @@ class HardwarePlatform(Platform):
     def _abandon_requests(bus: ActuatorBus) -> None:
         """Finish requests an interrupted exchange left in flight, so STOP can be sent."""
         for conn in bus.connections.values():
-            pending = getattr(conn, "_pending", None)
-            if pending is not None and conn.connected:
-                with contextlib.suppress(HardwareError, SerialProtocolError):
-                    conn.collect(pending)
+            conn.link.abandon()

@@ -156,7 +156,7 @@ def check_rig(
                 _check_board(conn, report)
             except (HardwareError, SerialProtocolError) as exc:
                 report.error = str(exc)
-            report.link_counters = conn.counters.as_dict()
+            report.link_counters = conn.link.counters.as_dict()
     finally:
         bus.close()
 
