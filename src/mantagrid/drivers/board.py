@@ -29,8 +29,9 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from typing import Literal
 
 from mantagrid.drivers.config import AxisConfig, BoardConfig, TimeoutConfig
 from mantagrid.drivers.link import BoardLink, PendingRequest, TransportFactory, open_serial
@@ -355,3 +356,31 @@ class BoardConnection:
     def _limits_um(axis: AxisConfig) -> tuple[int, int]:
         lower, upper = axis.soft_limits_m
         return math.ceil(lower * 1e6 - 1e-6), math.floor(upper * 1e6 + 1e-6)
+
+
+def home_boards(
+    connections: Iterable[BoardConnection],
+    method: Literal["stall", "zero"],
+    *,
+    position_m: float = 0.0,
+    speed_m_s: float | None = None,
+    timeout_s: float = 30.0,
+    clock: Callable[[], float] = time.monotonic,
+) -> None:
+    """Give every axis of these boards its position reference, all boards at once.
+
+    ``"stall"``: start sensorless homing on every axis (``HOME``, at ``speed_m_s`` or the
+    firmware's default), then wait for all of them against one deadline ``timeout_s`` away
+    on ``clock``. ``"zero"``: declare every carriage to be at hardware ``position_m``.
+    """
+    boards = list(connections)
+    for conn in boards:
+        for index in sorted(conn.config.axes):
+            if method == "zero":
+                conn.zero(index, position_m)
+            else:
+                conn.home(index, speed_m_s)
+    if method == "stall":
+        deadline = clock() + timeout_s
+        for conn in boards:
+            conn.wait_homed(max(0.0, deadline - clock()))

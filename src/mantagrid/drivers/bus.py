@@ -26,7 +26,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Literal, TypeVar
 
-from mantagrid.drivers.board import AxisState, BoardConnection
+from mantagrid.drivers.board import AxisState, BoardConnection, home_boards
 from mantagrid.drivers.config import (
     AxisConfig,
     BoardConfig,
@@ -130,8 +130,10 @@ class ActuatorBus:
         transport_factory: TransportFactory = open_serial,
         connections: Sequence[BoardConnection] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         self.config = config
+        self._clock = clock
         if connections is None:
             connections = [
                 BoardConnection(
@@ -140,6 +142,7 @@ class ActuatorBus:
                     watchdog_s=config.watchdog_s,
                     transport_factory=transport_factory,
                     clock=clock,
+                    sleep=sleep,
                 )
                 for board in config.boards
             ]
@@ -214,16 +217,14 @@ class ActuatorBus:
         frame), for carriages known to sit at a known height (for instance on the bottom
         stops after power-up).
         """
-        for conn in self.connections.values():
-            for index in sorted(conn.config.axes):
-                if method == "zero":
-                    conn.zero(index, position_m)
-                else:
-                    conn.home(index, speed_m_s)
-        if method == "stall":
-            deadline = time.monotonic() + timeout_s
-            for conn in self.connections.values():
-                conn.wait_homed(max(0.0, deadline - time.monotonic()))
+        home_boards(
+            self.connections.values(),
+            method,
+            position_m=position_m,
+            speed_m_s=speed_m_s,
+            timeout_s=timeout_s,
+            clock=self._clock,
+        )
 
     # ------------------------------------------------------------------ commands
     def set_heights(self, heights: Mapping[int, float]) -> SetHeightsResult:

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from mantagrid.drivers.board import BoardConnection
+from mantagrid.drivers.board import BoardConnection, home_boards
 from mantagrid.drivers.bus import ActuatorBus, ActuatorState, StopReport
 from mantagrid.drivers.config import HardwareConfig
 from mantagrid.drivers.protocol import AxisFlag
@@ -347,16 +347,13 @@ class HardwarePlatform(Platform):
         settings = self.config.platform
         if settings.homing == "none":
             return
-        for conn in connections:
-            for index in sorted(conn.config.axes):
-                if settings.homing == "zero":
-                    conn.zero(index, settings.zero_position_m)
-                else:
-                    conn.home(index)
-        if settings.homing == "stall":
-            deadline = self._clock() + settings.homing_timeout_s
-            for conn in connections:
-                conn.wait_homed(max(0.0, deadline - self._clock()))
+        home_boards(
+            connections,
+            settings.homing,
+            position_m=settings.zero_position_m,
+            timeout_s=settings.homing_timeout_s,
+            clock=self._clock,
+        )
 
     def _ensure_boards(self, bus: ActuatorBus) -> None:
         """Reconnect (and home) boards that are down, identify every board, refuse faults."""
