@@ -58,6 +58,11 @@ from mantagrid.mocap.tracker import MocapCalibration
 from mantagrid.objects import get_object
 from mantagrid.platform.base import Observation, PlacedObject, Scene
 from mantagrid.platform.checks import check_platform
+from mantagrid.platform.hardware.config import (
+    HardwarePlatformConfig,
+    load_platform_config,
+    parse_platform_config,
+)
 from mantagrid.platform.hardware.emulator import EmulatedBoard, build_target
 from mantagrid.platform.hardware.kinematic import (
     KinematicWorld,
@@ -65,11 +70,6 @@ from mantagrid.platform.hardware.kinematic import (
     to_mocap_quaternion,
 )
 from mantagrid.platform.hardware.platform import HardwarePlatform
-from mantagrid.platform.hardware.platform_config import (
-    HardwarePlatformConfig,
-    load_platform_config,
-    parse_platform_config,
-)
 from mantagrid.platform.mock import MockConfig
 from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach

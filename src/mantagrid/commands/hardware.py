@@ -19,7 +19,7 @@ import typer
 from mantagrid.commands.common import JsonOption, print_json
 
 if TYPE_CHECKING:
-    from mantagrid.platform.hardware.rig_check import RigReport
+    from mantagrid.platform.hardware.check import RigReport
 
 ConfigArgument = Annotated[
     Path, typer.Option("--config", help="the platform YAML (boards, mocap, platform)")
@@ -68,8 +68,8 @@ def _print_table(report: RigReport) -> None:
 def check(config: ConfigArgument, as_json: JsonOption = False) -> None:
     """Connect to every board and the mocap; report what is there (exit 1 if not ready)."""
     from mantagrid.errors import HardwareConfigError
-    from mantagrid.platform.hardware.platform_config import load_platform_config
-    from mantagrid.platform.hardware.rig_check import check_rig
+    from mantagrid.platform.hardware.check import check_rig
+    from mantagrid.platform.hardware.config import load_platform_config
 
     try:
         platform_config = load_platform_config(config)

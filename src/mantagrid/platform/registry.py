@@ -84,8 +84,8 @@ def _hardware(layout: Layout, options: Mapping[str, Any]) -> Platform:
             "the hardware backend needs --config FILE: the platform YAML with the boards, "
             "the mocap and the platform settings (see examples/hardware/platform-2x2.yaml)"
         )
+    from mantagrid.platform.hardware.config import load_platform_config
     from mantagrid.platform.hardware.platform import HardwarePlatform
-    from mantagrid.platform.hardware.platform_config import load_platform_config
 
     return HardwarePlatform(layout, load_platform_config(path))
 

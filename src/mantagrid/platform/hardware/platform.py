@@ -66,9 +66,9 @@ from mantagrid.platform.base import (
     Scene,
     TrackedPose,
 )
+from mantagrid.platform.hardware.config import HardwarePlatformConfig
 from mantagrid.platform.hardware.monitors import LinkMonitor, TrackingMonitor
 from mantagrid.platform.hardware.pacing import LoopStats, Pacer
-from mantagrid.platform.hardware.platform_config import HardwarePlatformConfig
 
 log = logging.getLogger(__name__)
 

@@ -20,6 +20,7 @@ from typing import Any
 from mantagrid.drivers.board import BoardConnection
 from mantagrid.drivers.protocol import LATCHED_FAULTS, flag_names
 from mantagrid.errors import HardwareConfigError, HardwareError, MocapError, SerialProtocolError
+from mantagrid.platform.hardware.config import HardwarePlatformConfig
 from mantagrid.platform.hardware.platform import (
     BusFactory,
     Clock,
@@ -27,7 +28,6 @@ from mantagrid.platform.hardware.platform import (
     default_bus_factory,
     default_tracker_factory,
 )
-from mantagrid.platform.hardware.platform_config import HardwarePlatformConfig
 
 
 @dataclass
