@@ -24,7 +24,7 @@ from typing import Any
 
 from mantagrid.drivers.bus import ActuatorBus
 from mantagrid.drivers.config import parse_hardware_config
-from mantagrid.platform.hardware.emulator import EmulatedBoard, build_emulator
+from mantagrid.testing.firmware import EmulatedBoard, build_emulator
 
 
 def bench(transport: str, n_boards: int, iterations: int, baud_limit: bool) -> dict[str, float]:

@@ -2,7 +2,7 @@
 
 A *rig* is nine emulated boards (A0-A8, the real firmware compiled for the host, one axis
 each, on ptys and TCP sockets), a NatNet server emulator on loopback (free ports) and a
-:class:`~mantagrid.platform.hardware.kinematic.KinematicWorld` (the mock's sliding point
+:class:`~mantagrid.testing.kinematic.KinematicWorld` (the mock's sliding point
 masses on the surface through the heights the boards *measured*, streamed as mocap
 frames). A platform YAML pointing at them is written into ``tmp_path`` and loaded like a
 real one. Every rig stops its world thread, its server and its processes on exit; the
@@ -63,16 +63,16 @@ from mantagrid.platform.hardware.config import (
     load_platform_config,
     parse_platform_config,
 )
-from mantagrid.platform.hardware.emulator import EmulatedBoard, build_target
-from mantagrid.platform.hardware.kinematic import (
-    KinematicWorld,
-    to_mocap_position,
-    to_mocap_quaternion,
-)
 from mantagrid.platform.hardware.platform import HardwarePlatform
 from mantagrid.platform.mock import MockConfig
 from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+from mantagrid.testing.firmware import EmulatedBoard, build_target
+from mantagrid.testing.kinematic import (
+    KinematicWorld,
+    to_mocap_position,
+    to_mocap_quaternion,
+)
 
 pytestmark = [
     pytest.mark.timeout(60),

@@ -1,6 +1,6 @@
 """The real firmware, compiled for the host, driven by the real serial driver.
 
-Each test starts one or more emulator processes (``mantagrid.platform.hardware.emulator``)
+Each test starts one or more emulator processes (``mantagrid.testing.firmware``)
 and talks to them through pyserial over a pseudo-terminal or ``socket://``. Every process
 is stopped by its context manager; every read has a timeout. Skipped without a C++
 compiler or pyserial.
@@ -37,10 +37,8 @@ from mantagrid.errors import (
     EncoderFaultError,
     StalledActuatorError,
 )
-from mantagrid.platform.hardware.emulator import (
-    EmulatedBoard,
-    build_target,
-)
+from mantagrid.testing.firmware import EmulatedBoard, build_target
+from mantagrid.testing.firmware import main as firmware_main
 
 pytestmark = [
     pytest.mark.timeout(60),
@@ -153,6 +151,16 @@ def test_firmware_unit_tests_pass() -> None:
     )
     assert done.returncode == 0, done.stdout + done.stderr
     assert " 0 failed" in done.stdout
+
+
+def test_the_command_line_builds_what_the_tests_build(
+    emulator: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    # `python -m mantagrid.testing.firmware` is how humans build: the same cached programs.
+    assert firmware_main(["build"]) == 0
+    assert capfd.readouterr().out.strip() == str(emulator)
+    assert firmware_main(["test"]) == 0
+    assert " 0 failed" in capfd.readouterr().out
 
 
 # ---------------------------------------------------------------------- in the loop

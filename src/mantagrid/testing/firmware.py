@@ -1,29 +1,44 @@
 """Firmware in the loop: build and run the board emulator (the real firmware on the host).
 
-:func:`build_emulator` compiles ``firmware/`` (the sketch, its sources and the host shim in
-``firmware/host``) with the host C++ compiler into a cache folder, once per change of the
-sources, compiler or flags. :class:`EmulatedBoard` runs one emulator process, which serves
-the board's serial line on a pseudo-terminal (a path pyserial opens like a device) or on a
-TCP port (``socket://127.0.0.1:<port>``)::
+The firmware's sources ship inside the package (``mantagrid/firmware``, package data: the
+sketch, its plain C++ sources and the host shim), so they are found the same way from a
+checkout and from an installed wheel: :func:`firmware_dir` asks :mod:`importlib.resources`.
+This module is the one place that knows how the host programs are built (the sources and
+:data:`CXX_FLAGS`); humans run it too::
+
+    python -m mantagrid.testing.firmware build          # the emulator; prints its path
+    python -m mantagrid.testing.firmware build --target tests
+    python -m mantagrid.testing.firmware test           # build and run the C++ unit tests
+    python -m mantagrid.testing.firmware path           # where the firmware sources are
+
+:func:`build_target` compiles the emulator or the unit tests with the host C++ compiler
+into a cache folder, once per change of the sources, compiler or flags.
+:class:`EmulatedBoard` runs one emulator process, which serves the board's serial line on
+a pseudo-terminal (a path pyserial opens like a device) or on a TCP port
+(``socket://127.0.0.1:<port>``)::
 
     with EmulatedBoard("A3", axes=1) as board:
         bus = ActuatorBus(config_with_port(board.url))   # any pyserial-openable URL
         ...
         board.kill()        # the board "disappears" mid-test: BoardDisconnectedError
 
-Environment: ``MANTAGRID_FIRMWARE_DIR`` (where ``firmware/`` is, when not in a checkout),
-``MANTAGRID_EMULATOR_BUILD_DIR`` (the cache folder), ``CXX`` (the compiler).
-POSIX only (pseudo-terminals, ``fork``/``exec``).
+Environment: ``MANTAGRID_FIRMWARE_DIR`` (another ``firmware`` folder to build, for instance
+a modified copy), ``MANTAGRID_EMULATOR_BUILD_DIR`` (the cache folder; default
+``$XDG_CACHE_HOME/mantagrid/firmware-emulator``, else ``~/.cache/...``), ``CXX`` (the
+compiler). POSIX only (pseudo-terminals, ``fork``/``exec``).
 """
 
 from __future__ import annotations
 
+import argparse
 import hashlib
+import importlib.resources
 import os
 import selectors
 import shutil
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 from collections.abc import Mapping, Sequence
@@ -37,6 +52,9 @@ from mantagrid.errors import HardwareError
 EMULATOR_NAME = "mantagrid-emulator"
 TESTS_NAME = "mantagrid-firmware-tests"
 CXX_FLAGS = ("-std=c++17", "-O2", "-Wall", "-Wextra")
+"""The flags of every host build (the emulator and the firmware unit tests)."""
+
+Target = Literal["emulator", "tests"]
 
 
 @dataclass(frozen=True)
@@ -51,25 +69,36 @@ class BuildResult:
 
 
 def firmware_dir() -> Path:
-    """The ``firmware/`` folder: ``$MANTAGRID_FIRMWARE_DIR`` or the one in this checkout."""
+    """The firmware sources: ``$MANTAGRID_FIRMWARE_DIR``, else the package's own copy."""
     env = os.environ.get("MANTAGRID_FIRMWARE_DIR")
-    path = Path(env) if env else Path(__file__).resolve().parents[4] / "firmware"
+    if env:
+        path = Path(env)
+        where = "MANTAGRID_FIRMWARE_DIR"
+    else:
+        packaged = importlib.resources.files("mantagrid") / "firmware"
+        if not isinstance(packaged, Path):  # a zipped install: no folder to compile from
+            raise HardwareError(
+                f"the firmware sources are inside {packaged} and not in a folder; install "
+                "mantagrid unzipped or set MANTAGRID_FIRMWARE_DIR to a firmware folder"
+            )
+        path = packaged
+        where = "the installed mantagrid package"
     if not (path / "src" / "board.cpp").is_file():
         raise HardwareError(
-            f"firmware sources not found in {path}; run from a mantagrid checkout or set "
-            "MANTAGRID_FIRMWARE_DIR to its firmware/ folder"
+            f"firmware sources not found in {path} (from {where}): expected src/board.cpp "
+            "there; set MANTAGRID_FIRMWARE_DIR to a mantagrid firmware folder"
         )
     return path
 
 
-def default_build_dir(firmware: Path) -> Path:
-    """``$MANTAGRID_EMULATOR_BUILD_DIR``, else ``build/firmware-emulator`` of the checkout."""
+def default_build_dir() -> Path:
+    """``$MANTAGRID_EMULATOR_BUILD_DIR``, else ``mantagrid/firmware-emulator`` in the user cache.
+
+    Builds are kept per hash of their inputs, so one cache serves every checkout.
+    """
     env = os.environ.get("MANTAGRID_EMULATOR_BUILD_DIR")
     if env:
         return Path(env)
-    repo = firmware.parent
-    if (repo / "pyproject.toml").is_file() and os.access(repo, os.W_OK):
-        return repo / "build" / "firmware-emulator"
     cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return cache / "mantagrid" / "firmware-emulator"
 
@@ -90,9 +119,7 @@ def find_compiler(compiler: str | None = None) -> str:
     )
 
 
-def _sources(
-    firmware: Path, target: Literal["emulator", "tests"]
-) -> tuple[list[Path], Path | None]:
+def _sources(firmware: Path, target: Target) -> tuple[list[Path], Path | None]:
     """(C++ files to compile, the sketch if the target needs it)."""
     src = sorted((firmware / "src").glob("*.cpp"))
     host = firmware / "host"
@@ -131,7 +158,7 @@ def _digest(firmware: Path, compiler: str) -> str:
 
 
 def build_target(
-    target: Literal["emulator", "tests"] = "emulator",
+    target: Target = "emulator",
     *,
     firmware: Path | None = None,
     build_dir: Path | None = None,
@@ -141,14 +168,20 @@ def build_target(
     """Compile the emulator or the firmware unit tests (cached by a hash of the inputs)."""
     firmware = firmware or firmware_dir()
     cxx = find_compiler(compiler)
-    folder = (build_dir or default_build_dir(firmware)) / _digest(firmware, cxx)
+    folder = (build_dir or default_build_dir()) / _digest(firmware, cxx)
     name = EMULATOR_NAME if target == "emulator" else TESTS_NAME
     executable = folder / name
     log = folder / f"{name}.log"
     if executable.is_file() and os.access(executable, os.X_OK):
         warnings = log.read_text() if log.is_file() else ""
         return BuildResult(executable=executable, warnings=warnings, cached=True)
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HardwareError(
+            f"cannot create the emulator build folder {folder} ({exc.strerror}); set "
+            "MANTAGRID_EMULATOR_BUILD_DIR to a writable folder"
+        ) from None
     files, sketch = _sources(firmware, target)
     partial = folder / f".{name}.{os.getpid()}.tmp"
     command = [
@@ -355,3 +388,40 @@ class EmulatedBoard:
 
     def __repr__(self) -> str:
         return f"EmulatedBoard({self.board_id!r}, axes={self.axes}, url={self._url!r})"
+
+
+# ---------------------------------------------------------------------- command line
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m mantagrid.testing.firmware build|test|path`` (see the module docstring)."""
+    parser = argparse.ArgumentParser(
+        prog="python -m mantagrid.testing.firmware",
+        description="Build the firmware for the host: the board emulator and the C++ unit tests.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+    build = commands.add_parser("build", help="build (or reuse) a host program; print its path")
+    build.add_argument("--target", choices=("emulator", "tests"), default="emulator")
+    test = commands.add_parser("test", help="build and run the firmware unit tests")
+    commands.add_parser("path", help="print the folder of the firmware sources")
+    for sub in (build, test):
+        sub.add_argument("--build-dir", type=Path, help="cache folder (default: the user cache)")
+        sub.add_argument("--cxx", help="the C++ compiler (default: $CXX, g++, c++, clang++)")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "path":
+            print(firmware_dir())
+            return 0
+        target: Target = "tests" if args.command == "test" else args.target
+        result = build_target(target, build_dir=args.build_dir, compiler=args.cxx)
+    except HardwareError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if result.warnings:
+        print(result.warnings, file=sys.stderr)
+    if args.command == "build":
+        print(result.executable)
+        return 0
+    return subprocess.run([str(result.executable)], check=False).returncode
+
+
+if __name__ == "__main__":
+    sys.exit(main())

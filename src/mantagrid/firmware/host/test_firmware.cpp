@@ -1,6 +1,7 @@
 // Host unit tests of the firmware logic (../src), without the Arduino glue.
 // Built and run by tests/hardware_emulated/test_firmware_in_the_loop.py; also by
-// `make -C firmware/host test`. Prints one line per failed check and a summary line.
+// `python -m mantagrid.testing.firmware test`. Prints one line per failed check and a
+// summary line.
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
