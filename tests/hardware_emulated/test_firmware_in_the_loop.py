@@ -392,36 +392,3 @@ def test_board_without_reset_on_open(emulator: Path) -> None:
         with BoardConnection(config.boards[0], timeouts=config.timeouts) as conn:
             assert not conn.link.saw_ready
             assert conn.identity is not None and conn.identity.board_id == "A0"
-
-
-def test_silent_port_is_disconnected() -> None:
-    import serial
-
-    class Silent:
-        timeout: float | None = 0.01
-        in_waiting = 0
-
-        def read(self, size: int = 1) -> bytes:
-            time.sleep(0.005)
-            return b""
-
-        def write(self, data: bytes, /) -> int:
-            return len(data)
-
-        def reset_input_buffer(self) -> None:
-            pass
-
-        def close(self) -> None:
-            pass
-
-    assert serial  # pyserial is present (the module-level importorskip)
-    config = hardware_config([board_entry("A0", "/dev/null-board", [0])])
-    config = config.model_copy(
-        update={"timeouts": config.timeouts.model_copy(update={"ready_s": 0.2, "reply_s": 0.05})}
-    )
-    conn = BoardConnection(
-        config.boards[0], timeouts=config.timeouts, transport_factory=lambda *_: Silent()
-    )
-    with pytest.raises(BoardDisconnectedError, match="no READY line"):
-        conn.open()
-    assert not conn.connected

@@ -267,9 +267,8 @@ def test_a_stopped_server_makes_poses_stale_without_hanging() -> None:
         try:
             assert tracker.poses()["puck"].valid
             server.stop()
-            time.sleep(0.1)
             start = time.monotonic()
-            pose = tracker.poses()["puck"]
+            pose = tracker.poses(start + 0.1)["puck"]  # twice the staleness limit later
             assert time.monotonic() - start < 0.2
             assert not pose.valid
             with pytest.raises(NatNetLinkError, match="no NatNet frame"):
