@@ -235,17 +235,9 @@ class BoardLink:
     def wait_ready(self, deadline: float) -> bool:
         """Read until a ``READY`` line or ``deadline``; True if one came (a board reset)."""
         while True:
-            line = self._read_line(deadline)
-            if line is None:
+            parsed = self._next_frame(deadline)  # boot noise is counted and skipped
+            if parsed is None:
                 return False
-            try:
-                parsed = parse_line(line)
-            except FrameChecksumError:
-                self.counters.checksum_errors += 1
-                continue
-            except SerialProtocolError:
-                self.counters.malformed_replies += 1  # boot noise
-                continue
             if isinstance(parsed, ReadyLine):
                 self.saw_ready = True
                 self.counters.resets += 1
@@ -350,17 +342,9 @@ class BoardLink:
 
     def _await_reply(self, pending: PendingRequest) -> Reply | None:
         while True:
-            line = self._read_line(pending.deadline)
-            if line is None:
+            parsed = self._next_frame(pending.deadline)
+            if parsed is None:
                 return None
-            try:
-                parsed = parse_line(line)
-            except FrameChecksumError:
-                self.counters.checksum_errors += 1
-                continue
-            except SerialProtocolError:
-                self.counters.malformed_replies += 1
-                continue
             if isinstance(parsed, ReadyLine):
                 # The board reset under us: whatever we asked is lost, and so is its homing.
                 self.counters.resets += 1
@@ -375,6 +359,19 @@ class BoardLink:
                 self.counters.replies += 1
                 return parsed
             self.counters.sequence_errors += 1
+
+    def _next_frame(self, deadline: float) -> Reply | ReadyLine | None:
+        """The next line that parses, or None at ``deadline``; damaged lines are counted."""
+        while True:
+            line = self._read_line(deadline)
+            if line is None:
+                return None
+            try:
+                return parse_line(line)
+            except FrameChecksumError:
+                self.counters.checksum_errors += 1
+            except SerialProtocolError:
+                self.counters.malformed_replies += 1
 
     # ------------------------------------------------------------------ raw access
     def write_raw(self, data: bytes, *, count: bool = True) -> None:
