@@ -2,7 +2,7 @@
 
 - :mod:`.protocol`: message ids, typed messages, :func:`~.protocol.decode_packet` and the
   encoders (NatNet 2.x, 3.x and 4.x); the pieces are :mod:`.messages` (the dataclasses),
-  :mod:`.decode` and :mod:`.encode`;
+  :mod:`.wire` (the header and a bounds-checked reader), :mod:`.decode` and :mod:`.encode`;
 - :mod:`.pcap`: UDP payloads out of pcap / pcapng captures;
 - :mod:`.client`: a NatNet client (command socket, unicast or multicast data, a receiver
   thread keeping the latest frame);
