@@ -22,9 +22,9 @@ import statistics
 import time
 from typing import Any
 
-from mantagrid.platform.hardware.actuators import ActuatorBus
-from mantagrid.platform.hardware.config import parse_hardware_config
-from mantagrid.platform.hardware.emulator import EmulatedBoard, build_emulator
+from mantagrid.drivers.bus import ActuatorBus
+from mantagrid.drivers.config import parse_hardware_config
+from mantagrid.testing.firmware import EmulatedBoard, build_emulator
 
 
 def bench(transport: str, n_boards: int, iterations: int, baud_limit: bool) -> dict[str, float]:

@@ -2,7 +2,7 @@
 
 A *rig* is nine emulated boards (A0-A8, the real firmware compiled for the host, one axis
 each, on ptys and TCP sockets), a NatNet server emulator on loopback (free ports) and a
-:class:`~mantagrid.platform.hardware.kinematic.KinematicWorld` (the mock's sliding point
+:class:`~mantagrid.testing.kinematic.KinematicWorld` (the mock's sliding point
 masses on the surface through the heights the boards *measured*, streamed as mocap
 frames). A platform YAML pointing at them is written into ``tmp_path`` and loaded like a
 real one. Every rig stops its world thread, its server and its processes on exit; the
@@ -36,6 +36,10 @@ pytest.importorskip("serial")
 from typer.testing import CliRunner
 
 from mantagrid.cli import app
+from mantagrid.drivers.bus import ActuatorBus, ActuatorState
+from mantagrid.drivers.config import HardwareConfig
+from mantagrid.drivers.link import SerialTransport, open_serial
+from mantagrid.drivers.protocol import parse_request
 from mantagrid.errors import (
     BoardDisconnectedError,
     ConfigError,
@@ -45,35 +49,31 @@ from mantagrid.errors import (
     StalledActuatorError,
 )
 from mantagrid.layout import Layout
-from mantagrid.objects import get_object
-from mantagrid.platform.base import Observation, PlacedObject, Scene
-from mantagrid.platform.checks import check_platform
-from mantagrid.platform.hardware.actuators import ActuatorBus, ActuatorState
-from mantagrid.platform.hardware.board import SerialTransport, open_serial
-from mantagrid.platform.hardware.config import HardwareConfig
-from mantagrid.platform.hardware.emulator import EmulatedBoard, build_target
-from mantagrid.platform.hardware.kinematic import (
-    KinematicWorld,
-    to_mocap_position,
-    to_mocap_quaternion,
-)
-from mantagrid.platform.hardware.mocap_tracker import MocapCalibration
-from mantagrid.platform.hardware.natnet.server import (
+from mantagrid.mocap.natnet.server import (
     NatNetServer,
     NatNetServerConfig,
     PushedPoses,
 )
-from mantagrid.platform.hardware.platform import HardwarePlatform
-from mantagrid.platform.hardware.platform_config import (
+from mantagrid.mocap.tracker import MocapCalibration
+from mantagrid.objects import get_object
+from mantagrid.platform.base import Observation, PlacedObject, Scene
+from mantagrid.platform.checks import check_platform
+from mantagrid.platform.hardware.config import (
     HardwarePlatformConfig,
     load_platform_config,
     parse_platform_config,
 )
-from mantagrid.platform.hardware.serial_protocol import parse_request
+from mantagrid.platform.hardware.platform import HardwarePlatform
 from mantagrid.platform.mock import MockConfig
 from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.recording import StepRecord
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+from mantagrid.testing.firmware import EmulatedBoard, build_target
+from mantagrid.testing.kinematic import (
+    KinematicWorld,
+    to_mocap_position,
+    to_mocap_quaternion,
+)
 
 pytestmark = [
     pytest.mark.timeout(60),

@@ -1,26 +1,22 @@
-"""The hardware YAML: actuator boards, their axes and calibration, link timeouts.
+"""The platform YAML: boards, motion capture and platform settings in one file.
 
-Example (see ``examples/hardware/platform-2x2.yaml`` and ``docs/hardware/actuators.md``)::
+The file has three parts (full example: ``examples/hardware/platform-2x2.yaml``, reference:
+``docs/hardware/platform.md``)::
 
-    boards:
-      - id: A0
-        port: /dev/ttyACM0          # or any pyserial URL, e.g. socket://127.0.0.1:7000
-        axes:
-          0: {actuator: 0}          # defaults: metres_per_rev 0.04, direction 1,
-                                    # offset_m -0.2, soft_limits_m [0.005, 0.395]
-    timeouts: {ready_s: 3.0, reply_s: 0.25, retries: 2}
-    watchdog_s: 0.5
-    poll_rate_hz: 20
+    boards: [...]            # the actuator boards (HardwareConfig, docs/hardware/actuators.md)
+    timeouts: {...}          # \\ also HardwareConfig
+    watchdog_s: 0.5          # |
+    poll_rate_hz: 20         # /
+    mocap:                   # MocapConfig (docs/hardware/mocap.md)
+      server_address: 127.0.0.1
+      objects: {sphere: 1}   # scene object name -> rigid body id or Motive name
+    platform:                # PlatformSettings (below)
+      grid: 2x2
+      control_period_s: 0.1
 
-Frames: the firmware reports the carriage position ``p`` in metres above the bottom end
-stop (0 to 0.4 m; ``metres_per_rev`` and ``direction`` are its calibration, sent to the
-board at connect). The platform height relative to rest is ``h = p + offset_m``, so the
-default offset of -0.2 m maps the 0.4 m stroke onto the platform's +-0.2 m. Soft limits
-are in the hardware frame ``p``.
-
-Other top-level keys are refused (a typo must not pass silently), except ``mocap`` and
-``platform``, which belong to the motion-capture and platform configurations and are
-validated elsewhere.
+:func:`load_platform_config` reads and validates all of it; every error is a
+:class:`~mantagrid.errors.HardwareConfigError` whose message names the bad key
+(``platform.level_tolerance_m: ...``, ``mocap.objects: ...``, ``boards[3].port: ...``).
 """
 
 from __future__ import annotations
@@ -29,236 +25,171 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from mantagrid.errors import HardwareConfigError
-from mantagrid.layout import Layout
+from mantagrid.drivers.config import (
+    HardwareConfig,
+    parse_hardware_config,
+    read_config_yaml,
+)
+from mantagrid.errors import ConfigError, HardwareConfigError
+from mantagrid.layout import DEFAULT_PITCH_M, Layout
+from mantagrid.mocap.tracker import MocapConfig
+from mantagrid.platform.base import DEFAULT_CONTROL_PERIOD_S, DEFAULT_REST_HEIGHT_M, ActuatorLimits
 
-HARDWARE_STROKE_M = 0.4
-"""Travel of one actuator between its end stops (metres, hardware frame)."""
-
-MAX_AXES_PER_BOARD = 3
-"""The CNC shield drives up to three axes (X, Y, Z) per board."""
-
-DEFAULT_BAUD = 115200
-
-
-class AxisConfig(BaseModel):
-    """One axis of a board: which actuator it drives and how it is calibrated."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    actuator: int = Field(ge=0, description="Actuator id (row-major, see mantagrid.layout)")
-    metres_per_rev: float = Field(
-        0.04, ge=0.001, le=2.0, description="Carriage travel per motor revolution (m)"
-    )
-    direction: Literal[1, -1] = Field(
-        1, description="+1 if the AS5600 angle grows when the carriage goes up, else -1"
-    )
-    offset_m: float = Field(
-        -HARDWARE_STROKE_M / 2,
-        ge=-1.0,
-        le=1.0,
-        description="Platform height = hardware position + offset_m",
-    )
-    soft_limits_m: tuple[float, float] = Field(
-        (0.005, 0.395), description="[lower, upper] hardware position the board may go to (m)"
-    )
-
-    @field_validator("soft_limits_m")
-    @classmethod
-    def _limits_ordered(cls, value: tuple[float, float]) -> tuple[float, float]:
-        lower, upper = value
-        if not lower < upper:
-            raise ValueError(f"lower limit {lower:g} m must be below upper limit {upper:g} m")
-        if lower < 0.0 or upper > HARDWARE_STROKE_M:
-            raise ValueError(
-                f"limits [{lower:g}, {upper:g}] m must lie within the stroke "
-                f"[0, {HARDWARE_STROKE_M:g}] m"
-            )
-        return value
-
-    def height_of(self, position_m: float) -> float:
-        """Platform height (relative to rest) of a hardware position."""
-        return position_m + self.offset_m
-
-    def position_of(self, height_m: float) -> float:
-        """Hardware position of a platform height."""
-        return height_m - self.offset_m
-
-    @property
-    def height_limits_m(self) -> tuple[float, float]:
-        """The soft limits as platform heights."""
-        return (self.height_of(self.soft_limits_m[0]), self.height_of(self.soft_limits_m[1]))
+HomingMethod = Literal["stall", "zero", "none"]
 
 
-class BoardConfig(BaseModel):
-    """One Arduino board: where it is plugged in and what its axes drive."""
+class PlatformSettings(BaseModel):
+    """The ``platform:`` section: geometry, pacing, homing, reset checks."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,8}$", description="Board id stored on the board")
-    port: str = Field(min_length=1, description="Device path or pyserial URL")
-    baud: int = Field(DEFAULT_BAUD, gt=0, le=4_000_000)
-    resets_on_open: bool = Field(
+    grid: str = Field("2x2", description="modules as ROWSxCOLS")
+    pitch_m: float = Field(DEFAULT_PITCH_M, description="actuator spacing (m)")
+    rest_height_m: float = Field(
+        DEFAULT_REST_HEIGHT_M, gt=0.0, le=5.0, description="surface height at rest (m)"
+    )
+    control_period_s: float = Field(
+        DEFAULT_CONTROL_PERIOD_S, ge=0.02, le=1.0, description="one apply() (s)"
+    )
+    pace: bool = Field(
         True,
-        description="The board resets when the port opens (an Uno does): wait for READY",
+        description="hold every apply() to control_period_s of wall-clock time; false only "
+        "for tests and benchmarks (apply returns as soon as the boards answered)",
     )
-    axes: dict[int, AxisConfig] = Field(min_length=1)
+    overrun_tolerance_s: float = Field(
+        0.01, ge=0.0, le=1.0, description="lateness above which a period counts as overrun"
+    )
+    homing: HomingMethod = Field(
+        "stall",
+        description="position reference at connect: stall (sensorless, drive to the bottom "
+        "stop), zero (declare the carriages at zero_position_m), none (already homed)",
+    )
+    zero_position_m: float = Field(
+        0.2, ge=0.0, le=0.4, description="homing: zero - hardware position of every carriage"
+    )
+    homing_timeout_s: float = Field(30.0, gt=0.0, le=600.0)
+    level_tolerance_m: float = Field(
+        0.002, gt=0.0, le=0.05, description="reset: every actuator within this of rest"
+    )
+    level_timeout_s: float = Field(10.0, gt=0.0, le=120.0, description="reset: wait to level")
+    tracking_timeout_s: float = Field(
+        1.0, gt=0.0, le=60.0, description="reset: wait for every scene object to be tracked"
+    )
+    start_tolerance_m: float = Field(
+        0.05,
+        gt=0.0,
+        le=1.0,
+        description="reset: a tracked start further than this from the scene's start is "
+        "reported (start_mismatch event)",
+    )
 
-    @field_validator("axes")
-    @classmethod
-    def _axes_contiguous(cls, value: dict[int, AxisConfig]) -> dict[int, AxisConfig]:
-        indices = sorted(value)
-        if indices != list(range(len(indices))) or len(indices) > MAX_AXES_PER_BOARD:
-            raise ValueError(
-                f"axis indices must be 0..n-1 with at most {MAX_AXES_PER_BOARD} axes, got {indices}"
-            )
-        return value
+    def layout(self) -> Layout:
+        """The grid this file describes (:class:`HardwareConfigError` if malformed)."""
+        try:
+            return Layout.from_grid(self.grid, pitch_m=self.pitch_m)
+        except ConfigError as exc:
+            raise HardwareConfigError(f"platform.grid/pitch_m: {exc}") from None
 
 
-class TimeoutConfig(BaseModel):
-    """How long the driver waits on a board, and how often it tries again."""
+class HardwarePlatformConfig(BaseModel):
+    """The whole platform YAML, validated."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    ready_s: float = Field(3.0, gt=0.0, le=60.0, description="Wait for READY after opening")
-    reply_s: float = Field(0.25, gt=0.0, le=10.0, description="Wait for one reply")
-    retries: int = Field(2, ge=0, le=10, description="Extra attempts after a timeout")
+    hardware: HardwareConfig
+    """The boards part (``boards``, ``timeouts``, ``watchdog_s``, ``poll_rate_hz``)."""
+    mocap: MocapConfig
+    platform: PlatformSettings = PlatformSettings()
+    source: str = "platform config"
+    """Where it was read from (for messages)."""
 
-
-class HardwareConfig(BaseModel):
-    """The whole hardware YAML (the actuator part)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    boards: list[BoardConfig] = Field(min_length=1)
-    timeouts: TimeoutConfig = TimeoutConfig()
-    watchdog_s: float = Field(0.5, ge=0.05, le=60.0, description="Board command watchdog")
-    poll_rate_hz: float = Field(20.0, ge=0.5, le=1000.0, description="State polling rate")
-    mocap: Any = Field(None, description="Motion-capture settings (validated elsewhere)")
-    platform: Any = Field(None, description="Platform settings (validated elsewhere)")
-
-    @model_validator(mode="after")
-    def _consistent(self) -> HardwareConfig:
-        ids: dict[str, int] = {}
-        ports: dict[str, int] = {}
-        actuators: dict[int, str] = {}
-        for b, board in enumerate(self.boards):
-            if board.id in ids:
-                raise ValueError(
-                    f"boards[{b}].id: board id {board.id!r} is also used by boards[{ids[board.id]}]"
-                )
-            ids[board.id] = b
-            if board.port in ports:
-                raise ValueError(
-                    f"boards[{b}].port: port {board.port!r} is also used by "
-                    f"boards[{ports[board.port]}]"
-                )
-            ports[board.port] = b
-            for index, axis in sorted(board.axes.items()):
-                here = f"boards[{b}].axes[{index}].actuator"
-                if axis.actuator in actuators:
-                    raise ValueError(
-                        f"{here}: actuator {axis.actuator} is also driven by "
-                        f"{actuators[axis.actuator]}"
-                    )
-                actuators[axis.actuator] = f"board {board.id} axis {index}"
-        if self.watchdog_s < 2.0 / self.poll_rate_hz:
-            raise ValueError(
-                f"watchdog_s: {self.watchdog_s:g} s is shorter than two poll periods "
-                f"(poll_rate_hz {self.poll_rate_hz:g}); the boards would stop between polls"
-            )
-        return self
-
-    # ------------------------------------------------------------------ queries
-    @property
-    def actuator_ids(self) -> tuple[int, ...]:
-        """Every configured actuator id, sorted."""
-        return tuple(sorted(a.actuator for b in self.boards for a in b.axes.values()))
-
-    def locate(self, actuator: int) -> tuple[BoardConfig, int]:
-        """The board and axis index that drive ``actuator``."""
-        for board in self.boards:
-            for index, axis in board.axes.items():
-                if axis.actuator == actuator:
-                    return board, index
-        raise HardwareConfigError(
-            f"actuator {actuator} is not in the hardware configuration; configured: "
-            f"{', '.join(map(str, self.actuator_ids))}"
-        )
+    def layout(self) -> Layout:
+        return self.platform.layout()
 
     def check_layout(self, layout: Layout) -> None:
-        """Raise :class:`HardwareConfigError` unless the boards drive just the grid's actuators."""
-        wanted = set(range(layout.n_actuators))
-        have = set(self.actuator_ids)
-        missing, extra = sorted(wanted - have), sorted(have - wanted)
-        if missing or extra:
-            parts = []
-            if missing:
-                parts.append(f"no board drives actuator(s) {', '.join(map(str, missing))}")
-            if extra:
-                parts.append(
-                    f"actuator(s) {', '.join(map(str, extra))} do not exist on a {layout.grid} grid"
-                )
+        """Raise :class:`HardwareConfigError` unless ``layout`` is the grid of this file."""
+        own = self.layout()
+        if (own.rows, own.cols, own.pitch_m) != (layout.rows, layout.cols, layout.pitch_m):
             raise HardwareConfigError(
-                f"boards: {'; '.join(parts)} (a {layout.grid} grid has actuators "
-                f"0..{layout.n_actuators - 1})"
+                f"{self.source}: describes a {own.grid} platform with pitch {own.pitch_m:g} m "
+                f"(platform.grid, platform.pitch_m), not {layout.grid} with pitch "
+                f"{layout.pitch_m:g} m"
             )
+        self.hardware.check_layout(layout)
+
+    def actuator_limits(self) -> ActuatorLimits:
+        """The stroke every actuator can do: the intersection of the axes' soft limits."""
+        axes = [axis for board in self.hardware.boards for axis in board.axes.values()]
+        lower = max(axis.height_limits_m[0] for axis in axes)
+        upper = min(axis.height_limits_m[1] for axis in axes)
+        if not lower < 0.0 < upper:
+            raise HardwareConfigError(
+                f"{self.source}: the axes' soft limits (as heights, offset_m applied) have the "
+                f"common range [{lower:g}, {upper:g}] m, which must contain the rest height 0"
+            )
+        return ActuatorLimits(
+            lower_m=lower, upper_m=upper, rest_height_m=self.platform.rest_height_m
+        )
 
 
-def _location(loc: tuple[int | str, ...]) -> str:
-    text = ""
-    for i, part in enumerate(loc):
-        if isinstance(part, int) or (i > 0 and loc[i - 1] == "axes"):
-            text += f"[{part}]"
-        else:
-            text += ("." if text else "") + str(part)
-    return text
-
-
-def _describe(error: ValidationError, source: str) -> str:
-    lines = []
+def _describe(error: ValidationError, section: str, source: str) -> str:
+    parts = []
     for item in error.errors(include_url=False):
-        loc = tuple(p for p in item["loc"] if not str(p).startswith("function-"))
+        loc = ".".join(str(p) for p in item["loc"] if not str(p).startswith("function-"))
         message = str(item["msg"]).removeprefix("Value error, ")
         if item["type"] == "extra_forbidden":
             message = "unknown key (misspelt, or in the wrong section?)"
-        where = _location(loc)
-        lines.append(f"{where}: {message}" if where else message)
-    return f"{source}: " + "; ".join(lines)
+        parts.append(f"{section}.{loc}: {message}" if loc else f"{section}: {message}")
+    return f"{source}: " + "; ".join(parts)
 
 
-def parse_hardware_config(data: Any, source: str = "hardware config") -> HardwareConfig:
-    """Validate an already loaded mapping (for instance from YAML) as a hardware config."""
+def _section(data: Mapping[str, Any], key: str, source: str) -> Mapping[str, Any]:
+    value = data.get(key)
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise HardwareConfigError(f"{source}: {key}: must be a mapping, got {type(value).__name__}")
+    return value
+
+
+def parse_platform_config(data: Any, source: str = "platform config") -> HardwarePlatformConfig:
+    """Validate an already loaded mapping (for instance from YAML)."""
     if not isinstance(data, Mapping):
         raise HardwareConfigError(
-            f"{source}: the top level must be a mapping with a 'boards' key, "
-            f"got {type(data).__name__}"
+            f"{source}: the top level must be a mapping with 'boards', 'mocap' and "
+            f"'platform' keys, got {type(data).__name__}"
         )
+    if data.get("mocap") is None:
+        raise HardwareConfigError(
+            f"{source}: mocap: missing section (server address, ports and the rigid body of "
+            "every object; see docs/hardware/mocap.md)"
+        )
+    boards_part = {k: v for k, v in data.items() if k != "platform"}
+    hardware = parse_hardware_config(boards_part, source=source)
+    mocap_part = _section(data, "mocap", source)
     try:
-        return HardwareConfig.model_validate(dict(data))
+        mocap = MocapConfig.model_validate(dict(mocap_part))
     except ValidationError as exc:
-        raise HardwareConfigError(_describe(exc, source)) from None
-
-
-def read_config_yaml(path: str | Path, what: str) -> Any:
-    """The decoded YAML of a config file; :class:`HardwareConfigError` if unreadable."""
-    path = Path(path)
+        raise HardwareConfigError(_describe(exc, "mocap", source)) from None
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise HardwareConfigError(f"cannot read {what} {path}: {exc.strerror}") from None
+        settings = PlatformSettings.model_validate(dict(_section(data, "platform", source)))
+    except ValidationError as exc:
+        raise HardwareConfigError(_describe(exc, "platform", source)) from None
+    config = HardwarePlatformConfig(
+        hardware=hardware, mocap=mocap, platform=settings, source=source
+    )
+    layout = config.layout()
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        raise HardwareConfigError(f"{path}: not valid YAML{where}: {exc}") from None
+        hardware.check_layout(layout)
+    except HardwareConfigError as exc:
+        raise HardwareConfigError(f"{source}: {exc}") from None
+    config.actuator_limits()
+    return config
 
 
-def load_hardware_config(path: str | Path) -> HardwareConfig:
-    """Read and validate a hardware YAML; :class:`HardwareConfigError` names the bad key."""
-    data = read_config_yaml(path, "hardware config")
-    return parse_hardware_config(data, source=str(path))
+def load_platform_config(path: str | Path) -> HardwarePlatformConfig:
+    """Read and validate a platform YAML; :class:`HardwareConfigError` names the bad key."""
+    data = read_config_yaml(path, "platform config")
+    return parse_platform_config(data, source=str(path))

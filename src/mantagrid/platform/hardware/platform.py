@@ -1,8 +1,8 @@
 """The real platform behind the Platform contract: actuator boards and motion capture.
 
 :class:`HardwarePlatform` drives the boards through an
-:class:`~mantagrid.platform.hardware.actuators.ActuatorBus` and reads object poses from a
-:class:`~mantagrid.platform.hardware.mocap_tracker.MocapTracker`. It creates neither: a
+:class:`~mantagrid.drivers.bus.ActuatorBus` and reads object poses from a
+:class:`~mantagrid.mocap.tracker.MocapTracker`. It creates neither: a
 ``bus_factory`` and a ``tracker_factory`` do (the defaults open the configured serial ports
 and NatNet server; tests pass emulated ones), when the first :meth:`reset` connects.
 
@@ -42,6 +42,10 @@ from typing import Any
 
 import numpy as np
 
+from mantagrid.drivers.board import BoardConnection, home_boards
+from mantagrid.drivers.bus import ActuatorBus, ActuatorState, StopReport
+from mantagrid.drivers.config import HardwareConfig
+from mantagrid.drivers.protocol import AxisFlag
 from mantagrid.errors import (
     BoardDisconnectedError,
     BoardError,
@@ -53,6 +57,7 @@ from mantagrid.errors import (
     StalledActuatorError,
 )
 from mantagrid.layout import Layout
+from mantagrid.mocap.tracker import MocapConfig, MocapTracker
 from mantagrid.platform.base import (
     FloatArray,
     Observation,
@@ -61,14 +66,9 @@ from mantagrid.platform.base import (
     Scene,
     TrackedPose,
 )
-from mantagrid.platform.hardware.actuators import ActuatorBus, ActuatorState, StopReport
-from mantagrid.platform.hardware.board import BoardConnection
-from mantagrid.platform.hardware.config import HardwareConfig
-from mantagrid.platform.hardware.mocap_tracker import MocapConfig, MocapTracker
+from mantagrid.platform.hardware.config import HardwarePlatformConfig
 from mantagrid.platform.hardware.monitors import LinkMonitor, TrackingMonitor
 from mantagrid.platform.hardware.pacing import LoopStats, Pacer
-from mantagrid.platform.hardware.platform_config import HardwarePlatformConfig
-from mantagrid.platform.hardware.serial_protocol import AxisFlag
 
 log = logging.getLogger(__name__)
 
@@ -347,16 +347,13 @@ class HardwarePlatform(Platform):
         settings = self.config.platform
         if settings.homing == "none":
             return
-        for conn in connections:
-            for index in sorted(conn.config.axes):
-                if settings.homing == "zero":
-                    conn.zero(index, settings.zero_position_m)
-                else:
-                    conn.home(index)
-        if settings.homing == "stall":
-            deadline = self._clock() + settings.homing_timeout_s
-            for conn in connections:
-                conn.wait_homed(max(0.0, deadline - self._clock()))
+        home_boards(
+            connections,
+            settings.homing,
+            position_m=settings.zero_position_m,
+            timeout_s=settings.homing_timeout_s,
+            clock=self._clock,
+        )
 
     def _ensure_boards(self, bus: ActuatorBus) -> None:
         """Reconnect (and home) boards that are down, identify every board, refuse faults."""
@@ -510,7 +507,4 @@ class HardwarePlatform(Platform):
     def _abandon_requests(bus: ActuatorBus) -> None:
         """Finish requests an interrupted exchange left in flight, so STOP can be sent."""
         for conn in bus.connections.values():
-            pending = getattr(conn, "_pending", None)
-            if pending is not None and conn.connected:
-                with contextlib.suppress(HardwareError, SerialProtocolError):
-                    conn.collect(pending)
+            conn.link.abandon()

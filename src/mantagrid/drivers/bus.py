@@ -26,6 +26,15 @@ from pathlib import Path
 from types import TracebackType
 from typing import Literal, TypeVar
 
+from mantagrid.drivers.board import AxisState, BoardConnection, home_boards
+from mantagrid.drivers.config import (
+    AxisConfig,
+    BoardConfig,
+    HardwareConfig,
+    load_hardware_config,
+)
+from mantagrid.drivers.link import PendingRequest, TransportFactory, open_serial
+from mantagrid.drivers.protocol import AxisFlag, flag_names
 from mantagrid.errors import (
     BoardDisconnectedError,
     BoardError,
@@ -35,20 +44,6 @@ from mantagrid.errors import (
     SerialProtocolError,
     StalledActuatorError,
 )
-from mantagrid.platform.hardware.board import (
-    AxisState,
-    BoardConnection,
-    PendingRequest,
-    TransportFactory,
-    open_serial,
-)
-from mantagrid.platform.hardware.config import (
-    AxisConfig,
-    BoardConfig,
-    HardwareConfig,
-    load_hardware_config,
-)
-from mantagrid.platform.hardware.serial_protocol import AxisFlag, flag_names
 
 T = TypeVar("T")
 
@@ -110,7 +105,7 @@ class BoardHealth:
     connected: bool
     saw_ready: bool
     counters: Mapping[str, int]
-    """The driver's link counters (see :class:`~mantagrid.platform.hardware.board.LinkCounters`)."""
+    """The driver's link counters (see :class:`~mantagrid.drivers.link.LinkCounters`)."""
     firmware_counters: Mapping[str, int] | None
     """The board's own counters (cks, mal, unk, ovf, ref, wdt) when asked for and reachable."""
     flags: Mapping[int, tuple[str, ...]]
@@ -135,8 +130,10 @@ class ActuatorBus:
         transport_factory: TransportFactory = open_serial,
         connections: Sequence[BoardConnection] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         self.config = config
+        self._clock = clock
         if connections is None:
             connections = [
                 BoardConnection(
@@ -145,6 +142,7 @@ class ActuatorBus:
                     watchdog_s=config.watchdog_s,
                     transport_factory=transport_factory,
                     clock=clock,
+                    sleep=sleep,
                 )
                 for board in config.boards
             ]
@@ -219,16 +217,14 @@ class ActuatorBus:
         frame), for carriages known to sit at a known height (for instance on the bottom
         stops after power-up).
         """
-        for conn in self.connections.values():
-            for index in sorted(conn.config.axes):
-                if method == "zero":
-                    conn.zero(index, position_m)
-                else:
-                    conn.home(index, speed_m_s)
-        if method == "stall":
-            deadline = time.monotonic() + timeout_s
-            for conn in self.connections.values():
-                conn.wait_homed(max(0.0, deadline - time.monotonic()))
+        home_boards(
+            self.connections.values(),
+            method,
+            position_m=position_m,
+            speed_m_s=speed_m_s,
+            timeout_s=timeout_s,
+            clock=self._clock,
+        )
 
     # ------------------------------------------------------------------ commands
     def set_heights(self, heights: Mapping[int, float]) -> SetHeightsResult:
@@ -300,7 +296,7 @@ class ActuatorBus:
         unreachable: dict[str, str] = {}
         for conn in self.connections.values():
             try:
-                pending[conn.board_id] = conn.submit("STOP", retry=True)
+                pending[conn.board_id] = conn.submit_stop()
             except (HardwareError, SerialProtocolError) as exc:
                 unreachable[conn.board_id] = str(exc)
         stopped = []
@@ -339,7 +335,7 @@ class ActuatorBus:
                 try:
                     firmware = conn.firmware_counters()
                 except (HardwareError, SerialProtocolError) as exc:
-                    conn.last_error = str(exc)
+                    conn.link.last_error = str(exc)
             flags = {
                 conn.config.axes[index].actuator: flag_names(value)
                 for index, value in conn.last_flags.items()
@@ -348,11 +344,11 @@ class ActuatorBus:
                 board_id=board_id,
                 port=conn.port,
                 connected=conn.connected,
-                saw_ready=conn.saw_ready,
-                counters=conn.counters.as_dict(),
+                saw_ready=conn.link.saw_ready,
+                counters=conn.link.counters.as_dict(),
                 firmware_counters=firmware,
                 flags=flags,
-                last_error=conn.last_error,
+                last_error=conn.link.last_error,
             )
         return report
 

@@ -17,8 +17,10 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from mantagrid.drivers.board import BoardConnection
+from mantagrid.drivers.protocol import LATCHED_FAULTS, flag_names
 from mantagrid.errors import HardwareConfigError, HardwareError, MocapError, SerialProtocolError
-from mantagrid.platform.hardware.board import BoardConnection
+from mantagrid.platform.hardware.config import HardwarePlatformConfig
 from mantagrid.platform.hardware.platform import (
     BusFactory,
     Clock,
@@ -26,8 +28,6 @@ from mantagrid.platform.hardware.platform import (
     default_bus_factory,
     default_tracker_factory,
 )
-from mantagrid.platform.hardware.platform_config import HardwarePlatformConfig
-from mantagrid.platform.hardware.serial_protocol import LATCHED_FAULTS, flag_names
 
 
 @dataclass
@@ -156,7 +156,7 @@ def check_rig(
                 _check_board(conn, report)
             except (HardwareError, SerialProtocolError) as exc:
                 report.error = str(exc)
-            report.link_counters = conn.counters.as_dict()
+            report.link_counters = conn.link.counters.as_dict()
     finally:
         bus.close()
 
