@@ -10,7 +10,7 @@ subclass. Pure (pydantic, pyyaml, json); no I/O beyond reading the named file.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -40,11 +40,12 @@ class ConfigModel(BaseModel):
         return self.model_dump(mode="json")
 
 
-def location(loc: tuple[int | str, ...]) -> str:
-    """A pydantic error location as ``key.sub[2].leaf``."""
+def location(loc: tuple[int | str, ...], indexed: Collection[str] = ()) -> str:
+    """A pydantic error location as ``key.sub[2].leaf``; the keys of a mapping under a name
+    in ``indexed`` are written as indices too (``axes[0]``)."""
     text = ""
-    for part in loc:
-        if isinstance(part, int):
+    for i, part in enumerate(loc):
+        if isinstance(part, int) or (i > 0 and loc[i - 1] in indexed):
             text += f"[{part}]"
         else:
             text += ("." if text else "") + str(part)
@@ -63,13 +64,15 @@ def _join(key: str, message: str) -> str:
     return f"{key}: {message}" if key else message
 
 
-def validation_problems(error: ValidationError) -> list[tuple[str, str]]:
+def validation_problems(
+    error: ValidationError, indexed: Collection[str] = ()
+) -> list[tuple[str, str]]:
     """(key, problem) for every error; a nested config model's own problems are kept, with
     the outer key in front."""
     problems: list[tuple[str, str]] = []
     for item in error.errors(include_url=False):
         loc = tuple(p for p in item["loc"] if not str(p).startswith("function-"))
-        where = location(loc)
+        where = location(loc, indexed)
         inner = item.get("ctx", {}).get("error")
         if isinstance(inner, ConfigKeysError):
             for key, message in inner.problems:
@@ -82,9 +85,14 @@ def validation_problems(error: ValidationError) -> list[tuple[str, str]]:
     return problems
 
 
-def describe_validation_error(error: ValidationError, source: str) -> str:
-    """``source: key: problem; other.key: problem``."""
-    return f"{source}: " + "; ".join(_join(k, m) for k, m in validation_problems(error))
+def describe_validation_error(
+    error: ValidationError, source: str, indexed: Collection[str] = (), prefix: str = ""
+) -> str:
+    """``source: key: problem; other.key: problem`` (each key after ``prefix``)."""
+    problems = validation_problems(error, indexed)
+    return f"{source}: " + "; ".join(
+        _join(".".join(p for p in (prefix, k) if p), m) for k, m in problems
+    )
 
 
 def validate(

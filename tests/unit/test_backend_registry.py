@@ -15,7 +15,7 @@ from mantagrid.layout import Layout
 from mantagrid.platform.mock import MockPlatform
 from mantagrid.platform.registry import backend_names, canonical_name, create_platform
 
-PLUGIN = '''
+PLUGIN = """
 from mantagrid.platform.mock import MockPlatform
 
 CALLS = []
@@ -27,7 +27,7 @@ def make(layout, options):
 
 
 not_a_factory = 42
-'''
+"""
 
 
 @pytest.fixture

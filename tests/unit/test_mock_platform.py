@@ -7,9 +7,8 @@ from collections.abc import Sequence
 
 import numpy as np
 import pytest
-from pydantic import ValidationError
 
-from mantagrid.errors import PlatformError
+from mantagrid.errors import ConfigError, PlatformError
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object, with_name
 from mantagrid.platform.base import (
@@ -88,9 +87,9 @@ def test_reset_observation() -> None:
 def test_true_positions_before_reset_and_config_is_strict() -> None:
     with pytest.raises(PlatformError):
         MockPlatform(LAYOUT).true_positions()
-    with pytest.raises(ValidationError):
+    with pytest.raises(ConfigError):
         MockConfig(unknown_setting=1)  # type: ignore[call-arg]
-    with pytest.raises(ValidationError):
+    with pytest.raises(ConfigError):
         MockConfig(timestep_s=0.0)
     assert MockPlatform(LAYOUT).describe()["mock"]["fabric_margin_m"] == 0.1
 

@@ -16,8 +16,9 @@ import yaml
 import mantagrid
 from mantagrid import recording
 from mantagrid.errors import RunFolderError
+from mantagrid.events import Event
 from mantagrid.layout import Layout
-from mantagrid.platform.base import Observation, PlatformEvent, TrackedPose
+from mantagrid.platform.base import Observation, TrackedPose
 from mantagrid.recording import (
     RunFolder,
     RunRecorder,
@@ -53,10 +54,10 @@ def make_step(
     commanded = np.linspace(-0.3, 0.3, n_act) + 0.001 * k
     applied = np.clip(commanded, -0.2, 0.2)
     measured = applied * 0.9 + 1e-4 * k
-    events: tuple[PlatformEvent, ...] = ()
+    events: tuple[Event, ...] = ()
     if k % 4 == 0:
         events = (
-            PlatformEvent(
+            Event(
                 time_s=t,
                 kind="command_clamped",
                 message="clamped",

@@ -25,7 +25,8 @@ def register(app: typer.Typer) -> None:
         timeout_s: Annotated[float, typer.Option("--timeout-s")] = 120.0,
         runs_dir: Annotated[Path, typer.Option("--runs-dir")] = Path("runs"),
         backend: Annotated[
-            str, typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware")
+            str,
+            typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware"),
         ] = "fabric",
         config: Annotated[Path | None, typer.Option("--config")] = None,
         as_json: JsonOption = False,

@@ -29,9 +29,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
+from mantagrid.configuration import ConfigModel, describe_validation_error, read_yaml
 from mantagrid.errors import HardwareConfigError
 from mantagrid.layout import Layout
 
@@ -44,10 +44,8 @@ MAX_AXES_PER_BOARD = 3
 DEFAULT_BAUD = 115200
 
 
-class AxisConfig(BaseModel):
+class AxisConfig(ConfigModel):
     """One axis of a board: which actuator it drives and how it is calibrated."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     actuator: int = Field(ge=0, description="Actuator id (row-major, see mantagrid.layout)")
     metres_per_rev: float = Field(
@@ -93,10 +91,8 @@ class AxisConfig(BaseModel):
         return (self.height_of(self.soft_limits_m[0]), self.height_of(self.soft_limits_m[1]))
 
 
-class BoardConfig(BaseModel):
+class BoardConfig(ConfigModel):
     """One Arduino board: where it is plugged in and what its axes drive."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,8}$", description="Board id stored on the board")
     port: str = Field(min_length=1, description="Device path or pyserial URL")
@@ -118,20 +114,16 @@ class BoardConfig(BaseModel):
         return value
 
 
-class TimeoutConfig(BaseModel):
+class TimeoutConfig(ConfigModel):
     """How long the driver waits on a board, and how often it tries again."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     ready_s: float = Field(3.0, gt=0.0, le=60.0, description="Wait for READY after opening")
     reply_s: float = Field(0.25, gt=0.0, le=10.0, description="Wait for one reply")
     retries: int = Field(2, ge=0, le=10, description="Extra attempts after a timeout")
 
 
-class HardwareConfig(BaseModel):
+class HardwareConfig(ConfigModel):
     """The whole hardware YAML (the actuator part)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     boards: list[BoardConfig] = Field(min_length=1)
     timeouts: TimeoutConfig = TimeoutConfig()
@@ -208,28 +200,6 @@ class HardwareConfig(BaseModel):
             )
 
 
-def _location(loc: tuple[int | str, ...]) -> str:
-    text = ""
-    for i, part in enumerate(loc):
-        if isinstance(part, int) or (i > 0 and loc[i - 1] == "axes"):
-            text += f"[{part}]"
-        else:
-            text += ("." if text else "") + str(part)
-    return text
-
-
-def _describe(error: ValidationError, source: str) -> str:
-    lines = []
-    for item in error.errors(include_url=False):
-        loc = tuple(p for p in item["loc"] if not str(p).startswith("function-"))
-        message = str(item["msg"]).removeprefix("Value error, ")
-        if item["type"] == "extra_forbidden":
-            message = "unknown key (misspelt, or in the wrong section?)"
-        where = _location(loc)
-        lines.append(f"{where}: {message}" if where else message)
-    return f"{source}: " + "; ".join(lines)
-
-
 def parse_hardware_config(data: Any, source: str = "hardware config") -> HardwareConfig:
     """Validate an already loaded mapping (for instance from YAML) as a hardware config."""
     if not isinstance(data, Mapping):
@@ -240,22 +210,14 @@ def parse_hardware_config(data: Any, source: str = "hardware config") -> Hardwar
     try:
         return HardwareConfig.model_validate(dict(data))
     except ValidationError as exc:
-        raise HardwareConfigError(_describe(exc, source)) from None
+        raise HardwareConfigError(
+            describe_validation_error(exc, source, indexed=("axes",))
+        ) from None
 
 
 def read_config_yaml(path: str | Path, what: str) -> Any:
     """The decoded YAML of a config file; :class:`HardwareConfigError` if unreadable."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise HardwareConfigError(f"cannot read {what} {path}: {exc.strerror}") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        raise HardwareConfigError(f"{path}: not valid YAML{where}: {exc}") from None
+    return read_yaml(path, what, HardwareConfigError)
 
 
 def load_hardware_config(path: str | Path) -> HardwareConfig:

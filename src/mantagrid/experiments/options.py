@@ -5,8 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.layout import parse_grid
 
 DEFAULT_BACKEND: Literal["fabric"] = "fabric"
@@ -14,10 +15,8 @@ BACKENDS = ("fabric", "sim", "surface")
 """The backends experiments run on (``sim`` is the fabric's old name)."""
 
 
-class ExperimentOptions(BaseModel):
+class ExperimentOptions(ConfigModel):
     """Options of one experiment run; every experiment reads the ones that concern it."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     quick: bool = Field(False, description="a small subset that runs in minutes")
     grid: str | None = Field(None, description="only this grid (ROWSxCOLS)")

@@ -30,8 +30,9 @@ from types import TracebackType
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.errors import ConfigError, HardwareConfigError, MocapError, NatNetError
 from mantagrid.mocap.natnet.client import (
     NatNetClient,
@@ -50,10 +51,8 @@ Y_UP_TO_Z_UP: Matrix3 = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
 _ORTHONORMAL_TOLERANCE = 1e-6
 
 
-class MocapCalibration(BaseModel):
+class MocapCalibration(ConfigModel):
     """The transform from the mocap frame to the platform frame."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     rotation: Matrix3 = Field(Y_UP_TO_Z_UP, description="3x3 proper rotation C, row-major")
     scale: float = Field(1.0, gt=0.0, le=1000.0, description="e.g. 0.001 if Motive sends mm")
@@ -113,10 +112,8 @@ def _ipv4(value: str) -> str:
     return value
 
 
-class MocapConfig(BaseModel):
+class MocapConfig(ConfigModel):
     """Where Motive is, which rigid body is which object, and the calibration."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     server_address: str = Field("127.0.0.1", description="the Motive PC")
     local_address: str = Field(

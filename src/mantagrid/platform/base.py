@@ -152,10 +152,6 @@ class Observation:
             ) from None
 
 
-PlatformEvent = Event
-"""The name the backends use for :class:`mantagrid.events.Event`."""
-
-
 class Platform(ABC):
     """Base of every backend. Subclasses implement :meth:`_reset` and :meth:`_apply`."""
 

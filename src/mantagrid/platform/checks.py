@@ -18,7 +18,7 @@ Rules:
   timestamp;
 - ``obs.actuators``: ``actuator_heights`` and ``applied_commands`` have shape
   ``(n_actuators,)`` and are finite;
-- ``obs.events``: ``events`` is a tuple of :class:`PlatformEvent`;
+- ``obs.events``: ``events`` is a tuple of :class:`Event`;
 - ``apply.type`` / ``apply.time``: :meth:`Platform.apply` returns an observation whose time
   advanced by ``control_period_s`` (within 1e-9);
 - ``apply.applied``: in-stroke commands come back unchanged in ``applied_commands``, with no
@@ -48,11 +48,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from mantagrid.errors import PlatformContractError, PlatformError
+from mantagrid.events import Event
 from mantagrid.platform.base import (
     FloatArray,
     Observation,
     Platform,
-    PlatformEvent,
     Scene,
     TrackedPose,
 )
@@ -131,10 +131,8 @@ def _check_observation(obs: object, platform: Platform, scene: Scene, where: str
     n = platform.n_actuators
     _check_vector(f"{where}: actuator_heights", obs.actuator_heights, n)
     _check_vector(f"{where}: applied_commands", obs.applied_commands, n)
-    if not isinstance(obs.events, tuple) or not all(
-        isinstance(e, PlatformEvent) for e in obs.events
-    ):
-        _fail("obs.events", f"{where}: events must be a tuple of PlatformEvent")
+    if not isinstance(obs.events, tuple) or not all(isinstance(e, Event) for e in obs.events):
+        _fail("obs.events", f"{where}: events must be a tuple of Event")
     return obs
 
 

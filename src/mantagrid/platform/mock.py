@@ -33,9 +33,11 @@ import math
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.errors import PlatformError, SimulationError
+from mantagrid.events import Event
 from mantagrid.layout import Layout
 from mantagrid.platform.base import (
     DEFAULT_CONTROL_PERIOD_S,
@@ -43,7 +45,6 @@ from mantagrid.platform.base import (
     FloatArray,
     Observation,
     Platform,
-    PlatformEvent,
     Scene,
 )
 from mantagrid.platform.tracking import SimulatedTracker, TrackerConfig
@@ -51,10 +52,8 @@ from mantagrid.platform.tracking import SimulatedTracker, TrackerConfig
 _TIME_EPS = 1e-9
 
 
-class MockConfig(BaseModel):
+class MockConfig(ConfigModel):
     """Settings of :class:`MockPlatform`."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     timestep_s: float = Field(0.01, gt=0.0, le=1.0, description="internal integration step")
     actuator_time_constant_s: float = Field(
@@ -158,7 +157,7 @@ class MockPlatform(Platform):
 
     def _apply(self, applied: FloatArray) -> Observation:
         self._applied = applied.copy()
-        events: list[PlatformEvent] = []
+        events: list[Event] = []
         t_start = self.time_s
         t_end = (self._periods + 1) * self.control_period_s
         for k in range(self._substeps):
@@ -224,11 +223,11 @@ class MockPlatform(Platform):
         self._vz = np.where(self._off, vz, 0.0)
         self._pos = np.column_stack([xy, np.where(self._off, falling_z, z)])
 
-    def _detect_leaving(self, time_s: float) -> list[PlatformEvent]:
+    def _detect_leaving(self, time_s: float) -> list[Event]:
         lay = self.layout
         margin = self.config.fabric_margin_m
         half_w, half_h = lay.width_m / 2, lay.height_m / 2
-        events: list[PlatformEvent] = []
+        events: list[Event] = []
         for i, name in enumerate(self._names):
             if self._off[i]:
                 continue
@@ -237,7 +236,7 @@ class MockPlatform(Platform):
             if not self._outside[i] and not lay.contains(x, y):
                 self._outside[i] = True
                 events.append(
-                    PlatformEvent(
+                    Event(
                         time_s=time_s,
                         kind="object_outside_workspace",
                         message=f"object {name!r} left the actuator grid at "
@@ -250,7 +249,7 @@ class MockPlatform(Platform):
                 self._vel[i] = 0.0
                 self._vz[i] = 0.0
                 events.append(
-                    PlatformEvent(
+                    Event(
                         time_s=time_s,
                         kind="object_off_platform",
                         message=f"object {name!r} fell off the platform at ({x:.3f}, {y:.3f}) m",
@@ -273,7 +272,7 @@ class MockPlatform(Platform):
             positions = {name: pos[i] for i, name in enumerate(self._names)}
             tracker.capture(frame_t, positions, self._quats)
 
-    def _observation(self, events: tuple[PlatformEvent, ...]) -> Observation:
+    def _observation(self, events: tuple[Event, ...]) -> Observation:
         tracker = self._tracker
         objects = tracker.latest() if tracker is not None else {}
         return Observation(

@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 
 from mantagrid.errors import SimulationError
+from mantagrid.events import Event
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
 from mantagrid.platform.base import (
@@ -24,7 +25,6 @@ from mantagrid.platform.base import (
     FloatArray,
     Observation,
     Platform,
-    PlatformEvent,
     Scene,
 )
 from mantagrid.platform.tracking import SimulatedTracker, TrackerConfig
@@ -99,7 +99,7 @@ class MujocoPlatform(Platform):
         """``n`` physics steps with the commands in ``self._applied``."""
 
     @abstractmethod
-    def _scan_objects(self, scene: Scene, events: list[PlatformEvent], time_s: float) -> None:
+    def _scan_objects(self, scene: Scene, events: list[Event], time_s: float) -> None:
         """Append the object events of this period (through :meth:`_report`)."""
 
     @abstractmethod
@@ -214,16 +214,16 @@ class MujocoPlatform(Platform):
             float(self.data.time), self.data.xpos[bodies], self.data.xquat[bodies]
         )
 
-    def _scan(self, scene: Scene) -> tuple[PlatformEvent, ...]:
+    def _scan(self, scene: Scene) -> tuple[Event, ...]:
         """The object events of the backend, then MuJoCo's new warnings."""
-        events: list[PlatformEvent] = []
+        events: list[Event] = []
         time_s = float(self.data.time)
         self._scan_objects(scene, events, time_s)
         counts = np.array([w.number for w in self.data.warning], dtype=int)
         for index in np.flatnonzero(counts > self._warning_counts):
             warning = _WARNING_NAMES.get(int(index), str(index))
             events.append(
-                PlatformEvent(
+                Event(
                     time_s,
                     "solver_warning",
                     f"MuJoCo warning {warning} ({counts[index] - self._warning_counts[index]} new)",
@@ -234,14 +234,14 @@ class MujocoPlatform(Platform):
         return tuple(events)
 
     def _report(
-        self, events: list[PlatformEvent], name: str, kind: str, time_s: float, pos: FloatArray
+        self, events: list[Event], name: str, kind: str, time_s: float, pos: FloatArray
     ) -> None:
         """Add the event ``kind`` for object ``name`` unless it was reported since the reset."""
         if (name, kind) in self._reported:
             return
         self._reported.add((name, kind))
         events.append(
-            PlatformEvent(
+            Event(
                 time_s,
                 kind,
                 f"object {name!r} {_EVENT_TEXT[kind]} at ({pos[0]:.3f}, {pos[1]:.3f}, "
@@ -250,7 +250,7 @@ class MujocoPlatform(Platform):
             )
         )
 
-    def _observe(self, events: tuple[PlatformEvent, ...]) -> Observation:
+    def _observe(self, events: tuple[Event, ...]) -> Observation:
         assert self._tracker is not None
         return Observation(
             time_s=float(self.data.time),

@@ -12,15 +12,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.platform.base import FloatArray, TrackedPose
 
 
-class TrackerConfig(BaseModel):
+class TrackerConfig(ConfigModel):
     """Settings of the simulated tracker."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     rate_hz: float = Field(120.0, gt=0.0, le=10_000.0, description="frames per second")
     noise_std_m: float = Field(0.0, ge=0.0, le=0.1, description="position noise, per axis")

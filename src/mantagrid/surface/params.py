@@ -12,14 +12,15 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field
 
+from mantagrid.configuration import ConfigModel, read_yaml, validate
 from mantagrid.errors import ConfigError
 
 DEFAULT_PARAMS_PATH = "data/surface-2x2.yaml"
 
 
-class SurfaceParams(BaseModel):
+class SurfaceParams(ConfigModel):
     """The sag of the draped sheet and the corrections that make objects move like on it.
 
     Sag is measured downwards from the plane through a module's corners (metres). Each
@@ -30,8 +31,6 @@ class SurfaceParams(BaseModel):
     is multiplied by ``exp(-stretch_gain * strain)`` where strain is the relative length
     increase of the chord it hangs from.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     inner_edge_sag_m: float = Field(0.022, ge=0.0, le=0.2)
     outer_edge_sag_m: float = Field(0.002, ge=0.0, le=0.2)
@@ -84,31 +83,15 @@ class SurfaceParams(BaseModel):
 def load_params(path: str | Path) -> SurfaceParams:
     """Read a parameter file; errors name the file and the key."""
     path = Path(path)
-    try:
-        raw = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"surface parameter file {path} does not exist") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"surface parameter file {path} is not valid YAML: {exc}") from None
-    return _validate(raw, str(path))
-
-
-def _validate(raw: Any, where: str) -> SurfaceParams:
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{where}: expected a mapping of surface parameters")
-    try:
-        return SurfaceParams.model_validate(raw)
-    except ValidationError as exc:
-        problems = "; ".join(
-            f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
-        )
-        raise ConfigError(f"{where}: bad surface parameters ({problems})") from None
+    if not path.exists():
+        raise ConfigError(f"surface parameter file {path} does not exist")
+    return validate(SurfaceParams, read_yaml(path, "surface parameter file"), str(path))
 
 
 def default_params() -> SurfaceParams:
     """The calibrated parameters shipped with the package (2x2 paper geometry)."""
     text = resources.files("mantagrid").joinpath(DEFAULT_PARAMS_PATH).read_text()
-    return _validate(yaml.safe_load(text), f"mantagrid/{DEFAULT_PARAMS_PATH}")
+    return validate(SurfaceParams, yaml.safe_load(text), f"mantagrid/{DEFAULT_PARAMS_PATH}")
 
 
 def save_params(params: SurfaceParams, path: str | Path) -> Path:

@@ -2,20 +2,19 @@
 
 from __future__ import annotations
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.platform.tracking import TrackerConfig
 
 
-class FabricConfig(BaseModel):
+class FabricConfig(ConfigModel):
     """The fabric sheet: mesh resolution, elasticity, damping, contact.
 
     The defaults were measured on MuJoCo 4.0.0 (see docs/architecture.md, "Fabric model"):
     they keep every catalogue object on the sheet (no tunnelling), let objects settle on a
     level surface, and run a 2x2 platform faster than real time on one core.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     cells_per_module: int = Field(
         4, ge=1, le=20, description="mesh cells along one module side (vertices = cells + 1)"
@@ -44,14 +43,12 @@ class FabricConfig(BaseModel):
     )
 
 
-class ActuatorConfig(BaseModel):
+class ActuatorConfig(ConfigModel):
     """The simulated linear actuators: a stiff position servo behind a first-order lag.
 
     The real actuators are steppers with a proportional position loop on an Arduino; the
     first-order filter with time constant ``timeconst_s`` stands for that loop's response.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     kp_n_per_m: float = Field(20000.0, gt=0.0, description="servo stiffness")
     carriage_mass_kg: float = Field(0.2, gt=0.0, le=50.0)
@@ -59,10 +56,8 @@ class ActuatorConfig(BaseModel):
     timeconst_s: float = Field(0.05, ge=0.0, le=2.0, description="command filter (0 = none)")
 
 
-class FabricPlatformConfig(BaseModel):
+class FabricPlatformConfig(ConfigModel):
     """Everything the fabric simulation needs besides the layout and the scene."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     timestep_s: float = Field(0.001, gt=0.0, le=0.01, description="physics step (1 kHz)")
     control_period_s: float = Field(0.1, gt=0.0, le=10.0, description="one apply() (10 Hz)")

@@ -19,8 +19,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from mantagrid.events import Event
 from mantagrid.layout import Layout
-from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, PlatformEvent, Scene
+from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, Scene
 from mantagrid.platform.fabric.builder import BuiltModel, build_model
 from mantagrid.platform.fabric.config import FabricPlatformConfig
 from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
@@ -146,7 +147,7 @@ class FabricPlatform(MujocoPlatform):
             dof = built.object_dof[index]
             data.qvel[dof : dof + 6] = 0.0
 
-    def _scan_objects(self, scene: Scene, events: list[PlatformEvent], time_s: float) -> None:
+    def _scan_objects(self, scene: Scene, events: list[Event], time_s: float) -> None:
         """Detect objects that left the workspace or the sheet, or went under it."""
         x0, x1, y0, y1 = self.built.grid.extent
         floor_z = self.config.rest_height_m - self.config.lost_below_rest_m

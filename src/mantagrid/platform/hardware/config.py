@@ -25,8 +25,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import Field, ValidationError
 
+from mantagrid.configuration import ConfigModel, describe_validation_error
 from mantagrid.drivers.config import (
     HardwareConfig,
     parse_hardware_config,
@@ -40,10 +41,8 @@ from mantagrid.platform.base import DEFAULT_CONTROL_PERIOD_S, DEFAULT_REST_HEIGH
 HomingMethod = Literal["stall", "zero", "none"]
 
 
-class PlatformSettings(BaseModel):
+class PlatformSettings(ConfigModel):
     """The ``platform:`` section: geometry, pacing, homing, reset checks."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     grid: str = Field("2x2", description="modules as ROWSxCOLS")
     pitch_m: float = Field(DEFAULT_PITCH_M, description="actuator spacing (m)")
@@ -93,10 +92,8 @@ class PlatformSettings(BaseModel):
             raise HardwareConfigError(f"platform.grid/pitch_m: {exc}") from None
 
 
-class HardwarePlatformConfig(BaseModel):
+class HardwarePlatformConfig(ConfigModel):
     """The whole platform YAML, validated."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     hardware: HardwareConfig
     """The boards part (``boards``, ``timeouts``, ``watchdog_s``, ``poll_rate_hz``)."""
@@ -134,17 +131,6 @@ class HardwarePlatformConfig(BaseModel):
         )
 
 
-def _describe(error: ValidationError, section: str, source: str) -> str:
-    parts = []
-    for item in error.errors(include_url=False):
-        loc = ".".join(str(p) for p in item["loc"] if not str(p).startswith("function-"))
-        message = str(item["msg"]).removeprefix("Value error, ")
-        if item["type"] == "extra_forbidden":
-            message = "unknown key (misspelt, or in the wrong section?)"
-        parts.append(f"{section}.{loc}: {message}" if loc else f"{section}: {message}")
-    return f"{source}: " + "; ".join(parts)
-
-
 def _section(data: Mapping[str, Any], key: str, source: str) -> Mapping[str, Any]:
     value = data.get(key)
     if value is None:
@@ -172,11 +158,13 @@ def parse_platform_config(data: Any, source: str = "platform config") -> Hardwar
     try:
         mocap = MocapConfig.model_validate(dict(mocap_part))
     except ValidationError as exc:
-        raise HardwareConfigError(_describe(exc, "mocap", source)) from None
+        raise HardwareConfigError(describe_validation_error(exc, source, prefix="mocap")) from None
     try:
         settings = PlatformSettings.model_validate(dict(_section(data, "platform", source)))
     except ValidationError as exc:
-        raise HardwareConfigError(_describe(exc, "platform", source)) from None
+        raise HardwareConfigError(
+            describe_validation_error(exc, source, prefix="platform")
+        ) from None
     config = HardwarePlatformConfig(
         hardware=hardware, mocap=mocap, platform=settings, source=source
     )

@@ -1,4 +1,4 @@
-"""Faults the hardware platform survives, turned into :class:`PlatformEvent` s.
+"""Faults the hardware platform survives, turned into :class:`Event` s.
 
 - :class:`LinkMonitor` watches every board's link counters (damaged, stray and late
   frames, retries, resets) and reports what grew since the last look: ``frame_error``
@@ -15,7 +15,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 from mantagrid.drivers.bus import ActuatorBus
-from mantagrid.platform.base import PlatformEvent, TrackedPose
+from mantagrid.events import Event
+from mantagrid.platform.base import TrackedPose
 
 FRAME_COUNTERS = (
     "checksum_errors",
@@ -40,8 +41,8 @@ class LinkMonitor:
         """Take the present counters as the reference (nothing to report)."""
         self._seen = {b: c.link.counters.as_dict() for b, c in bus.connections.items()}
 
-    def events(self, bus: ActuatorBus, time_s: float) -> list[PlatformEvent]:
-        out: list[PlatformEvent] = []
+    def events(self, bus: ActuatorBus, time_s: float) -> list[Event]:
+        out: list[Event] = []
         for board_id, conn in bus.connections.items():
             now = conn.link.counters.as_dict()
             before = self._seen.get(board_id, {})
@@ -52,7 +53,7 @@ class LinkMonitor:
                 self.frame_errors += sum(grown.values())
                 what = ", ".join(f"{k} +{v}" for k, v in grown.items())
                 out.append(
-                    PlatformEvent(
+                    Event(
                         time_s=time_s,
                         kind="frame_error",
                         message=f"board {board_id}: {what} (absorbed by the driver's retries)",
@@ -62,7 +63,7 @@ class LinkMonitor:
             resets = now["resets"] - before.get("resets", now["resets"])
             if resets > 0:
                 out.append(
-                    PlatformEvent(
+                    Event(
                         time_s=time_s,
                         kind="board_reset",
                         message=f"board {board_id} reset unexpectedly (brown-out?); it has "
@@ -92,13 +93,13 @@ class TrackingMonitor:
         frame_age_s: float | None,
         staleness_limit_s: float,
         time_s: float,
-    ) -> list[PlatformEvent]:
-        out: list[PlatformEvent] = []
+    ) -> list[Event]:
+        out: list[Event] = []
         stale = frame_age_s is None or frame_age_s > staleness_limit_s
         if stale and not self._stale:
             age = "no frame" if frame_age_s is None else f"last frame {frame_age_s:.3f} s ago"
             out.append(
-                PlatformEvent(
+                Event(
                     time_s=time_s,
                     kind="mocap_stale",
                     message=f"motion capture stale ({age}, limit {staleness_limit_s:g} s): "
@@ -108,7 +109,7 @@ class TrackingMonitor:
             )
         elif not stale and self._stale:
             out.append(
-                PlatformEvent(
+                Event(
                     time_s=time_s,
                     kind="mocap_restored",
                     message="motion capture frames arrive again",
@@ -124,7 +125,7 @@ class TrackingMonitor:
             if not pose.valid and name not in self._lost:
                 self._lost.add(name)
                 out.append(
-                    PlatformEvent(
+                    Event(
                         time_s=time_s,
                         kind="rigid_body_lost",
                         message=f"rigid body {body!r} of {name!r} is not tracked (occluded, "
@@ -135,7 +136,7 @@ class TrackingMonitor:
             elif pose.valid and name in self._lost:
                 self._lost.discard(name)
                 out.append(
-                    PlatformEvent(
+                    Event(
                         time_s=time_s,
                         kind="rigid_body_found",
                         message=f"rigid body {body!r} of {name!r} is tracked again",

@@ -56,13 +56,13 @@ from mantagrid.errors import (
     SerialProtocolError,
     StalledActuatorError,
 )
+from mantagrid.events import Event
 from mantagrid.layout import Layout
 from mantagrid.mocap.tracker import MocapConfig, MocapTracker
 from mantagrid.platform.base import (
     FloatArray,
     Observation,
     Platform,
-    PlatformEvent,
     Scene,
     TrackedPose,
 )
@@ -141,7 +141,7 @@ class HardwarePlatform(Platform):
         self._tracking = TrackingMonitor(config.mocap.objects)
         self.stats = LoopStats()
         """Achieved control periods and command round trips since the last reset."""
-        self.fault_log: list[PlatformEvent] = []
+        self.fault_log: list[Event] = []
         """Every fault event (also those of an apply or reset that raised), in order."""
         self.last_stop: StopReport | None = None
         """What the last safe stop reached (which boards acknowledged, which could not)."""
@@ -205,7 +205,7 @@ class HardwarePlatform(Platform):
             return None
         self.last_stop = report
         unreachable = ", ".join(report.unreachable) or "none"
-        event = PlatformEvent(
+        event = Event(
             time_s=self.time_s,
             kind="safe_stop",
             message=f"every board told to stop ({reason}); acknowledged: "
@@ -268,7 +268,7 @@ class HardwarePlatform(Platform):
         tracker = self._require_tracker()
         scene = self.scene
         assert scene is not None  # Platform.apply checks
-        events: list[PlatformEvent] = []
+        events: list[Event] = []
         time_s = (self._periods + 1) * self.control_period_s
         try:
             started = self._clock()
@@ -278,7 +278,7 @@ class HardwarePlatform(Platform):
             if late is not None:
                 self.stats.overruns += 1
                 events.append(
-                    PlatformEvent(
+                    Event(
                         time_s=time_s,
                         kind="control_overrun",
                         message=f"control period overran by {late * 1e3:.1f} ms "
@@ -302,7 +302,7 @@ class HardwarePlatform(Platform):
             for actuator, (_, value) in result.clamped.items():
                 in_force[actuator] = value
             events.append(
-                PlatformEvent(
+                Event(
                     time_s=time_s,
                     kind="soft_limit_clamped",
                     message=f"{len(result.clamped)} target(s) clamped to an axis' soft limits",
@@ -395,7 +395,7 @@ class HardwarePlatform(Platform):
                 )
             self._sleep(poll_s)
 
-    def _check_scene(self, scene: Scene) -> tuple[dict[str, TrackedPose], list[PlatformEvent]]:
+    def _check_scene(self, scene: Scene) -> tuple[dict[str, TrackedPose], list[Event]]:
         settings = self.config.platform
         bodies = self.config.mocap.objects
         unmapped = [name for name in scene.names if name not in bodies]
@@ -425,7 +425,7 @@ class HardwarePlatform(Platform):
             distance = math.hypot(x - obj.x, y - obj.y)
             if distance > settings.start_tolerance_m:
                 events.append(
-                    PlatformEvent(
+                    Event(
                         time_s=0.0,
                         kind="start_mismatch",
                         message=f"{obj.name} is tracked at ({x:.3f}, {y:.3f}) m, "
@@ -470,14 +470,12 @@ class HardwarePlatform(Platform):
             for name in scene.names
         }
 
-    def _watchdog_events(
-        self, states: Mapping[int, ActuatorState], time_s: float
-    ) -> list[PlatformEvent]:
+    def _watchdog_events(self, states: Mapping[int, ActuatorState], time_s: float) -> list[Event]:
         stopped = sorted(a for a, s in states.items() if AxisFlag.WATCHDOG in s.flags)
         if not stopped:
             return []
         return [
-            PlatformEvent(
+            Event(
                 time_s=time_s,
                 kind="watchdog_stop",
                 message=f"actuator(s) {', '.join(map(str, stopped))} were stopped by their "
@@ -486,7 +484,7 @@ class HardwarePlatform(Platform):
             )
         ]
 
-    def _fault(self, event: PlatformEvent) -> None:
+    def _fault(self, event: Event) -> None:
         self.fault_log.append(event)
         log.warning("%s at %.2f s: %s", event.kind, event.time_s, event.message)
 
@@ -494,7 +492,7 @@ class HardwarePlatform(Platform):
         """Log ``exc`` as a fault event and bring every actuator to a safe stop."""
         kind = _fault_kind(exc)
         self._fault(
-            PlatformEvent(
+            Event(
                 time_s=self.time_s if time_s is None else time_s,
                 kind=kind,
                 message=f"{where}: {type(exc).__name__}: {exc}",

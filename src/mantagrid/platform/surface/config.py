@@ -4,16 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
+from mantagrid.configuration import ConfigModel
 from mantagrid.platform.tracking import TrackerConfig
 
 
-class SurfaceConfig(BaseModel):
+class SurfaceConfig(ConfigModel):
     """Everything the surface backend needs besides the layout, the scene and the surface
     parameters (those come from a calibration file, ``params_file``)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     params_file: Path | None = Field(
         None,

@@ -20,8 +20,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from mantagrid.events import Event
 from mantagrid.layout import Layout
-from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, PlatformEvent, Scene
+from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, Scene
 from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
 from mantagrid.platform.surface.builder import SurfaceModel, build_surface_model
 from mantagrid.platform.surface.config import SurfaceConfig
@@ -211,7 +212,7 @@ class SurfacePlatform(MujocoPlatform):
         if push.any():
             velocity[selected[push], :3] = linear[push] + deficit[push, None] * normal[push]
 
-    def _scan_objects(self, scene: Scene, events: list[PlatformEvent], time_s: float) -> None:
+    def _scan_objects(self, scene: Scene, events: list[Event], time_s: float) -> None:
         floor_z = self.config.rest_height_m - self.config.lost_below_rest_m
         rest = self.config.rest_height_m
         positions = self.data.xpos[self.built.object_body]
