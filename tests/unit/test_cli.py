@@ -96,6 +96,7 @@ def test_point_query_uses_the_boundary_rule() -> None:
     assert json.loads(result.stdout) == {"x": 0.1, "y": -0.6, "module": 7}
 
 
+@pytest.mark.sim
 def test_model_reports_sizes() -> None:
     result = run_cli("model", "--grid", "1x1", "--json")
     assert result.returncode == 0, result.stderr

@@ -22,11 +22,12 @@ def model(
     """Build the MuJoCo model of a platform and print its size counts."""
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object, with_name
-    from mantagrid.platform import fabric
 
     lay = Layout.from_grid(grid, pitch_m=pitch)
     specs = [resolve_object(text) for text in (obj or [])]
     specs = [with_name(s, f"{s.name}{i}") if len(specs) > 1 else s for i, s in enumerate(specs)]
+    from mantagrid.platform import fabric  # after the input checks: they need no MuJoCo
+
     spec, _ = fabric.build_spec(lay, fabric.FabricPlatformConfig(), specs)
     built = fabric.build_model(lay, fabric.FabricPlatformConfig(), specs)
     if xml is not None:

@@ -38,6 +38,7 @@ from mantagrid.drivers.protocol import AxisFlag, flag_names
 from mantagrid.errors import (
     BoardDisconnectedError,
     BoardError,
+    BoardRefusedError,
     EncoderFaultError,
     HardwareConfigError,
     HardwareError,
@@ -246,7 +247,14 @@ class ActuatorBus:
             return pending
 
         boards = [self.connections[b] for b in per_board]
-        self._each(boards, send, lambda conn, pending: conn.collect(pending))
+        try:
+            self._each(boards, send, lambda conn, pending: conn.collect(pending))
+        except BoardRefusedError as exc:
+            if exc.code == "FAULT":
+                # an axis latched a fault since the last read (a stall can come between a
+                # read and the next target): stop all and name the fault, not the refusal
+                self.check_faults(self.read_states())
+            raise
         return SetHeightsResult(applied_m=applied, clamped=clamped)
 
     def read_states(self) -> dict[int, ActuatorState]:
