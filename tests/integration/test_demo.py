@@ -12,8 +12,15 @@ import pytest
 
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object
+from mantagrid.platform.base import ActuatorLimits
 from mantagrid.platform.mock import MockConfig, MockPlatform
-from mantagrid.recording import object_track, read_events, read_metadata, read_trajectory
+from mantagrid.recording import (
+    actuator_array,
+    object_track,
+    read_events,
+    read_metadata,
+    read_trajectory,
+)
 from mantagrid.runtime.reach import ReachConfig, ReachTask
 from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
 
@@ -59,6 +66,8 @@ def test_cli_demo_reaches_the_target_in_m3(tmp_path: Path) -> None:
     assert read_metadata(run_dir)["status"] == "completed"
     kinds = [e["kind"] for e in read_events(run_dir)]
     assert kinds.count("pass_end") == 2 and "reached" in kinds
+    lines = (run_dir / "events.jsonl").read_text().splitlines()
+    assert len(lines) == len(set(lines))  # each event once
 
 
 def test_reach_job_on_the_mock_writes_a_complete_run_folder(tmp_path: Path) -> None:
@@ -88,3 +97,30 @@ def test_reach_job_on_the_mock_writes_a_complete_run_folder(tmp_path: Path) -> N
     assert (run_dir / "trajectory.png").stat().st_size > 10_000
     config = (run_dir / "config.yaml").read_text()
     assert "MockPlatform" in config and "closed-loop" in config
+
+
+def test_a_reach_job_records_clamped_commands_once_and_before_clamping(tmp_path: Path) -> None:
+    """The run folder of a job whose timed passes exceed a short stroke: ``cmd.a*`` holds
+    the commands before clamping and ``events.jsonl`` each ``command_clamped`` once (the
+    jobs used to log the applied command as ``cmd`` and every platform event twice)."""
+    layout = Layout(2, 2)
+    task = ReachTask(get_object("puck"), layout.module_center(0), (0.3, 0.2))
+    options = ReachJobOptions(
+        task=task,
+        config=ReachConfig(mode="timed", timeout_s=20),
+        runs_dir=tmp_path,
+        show_progress=False,
+        figures=False,
+    )
+    short = ActuatorLimits(lower_m=-0.05, upper_m=0.05)  # the puck's timed pass raises 0.1 m
+    with MockPlatform(layout, MockConfig(drag_per_s=4.0), limits=short) as platform:
+        _, run_dir = run_reach_job(platform, options)
+    table = read_trajectory(run_dir)
+    cmd, applied = actuator_array(table, "cmd"), actuator_array(table, "applied")
+    clamped_rows = int(np.any(cmd != applied, axis=1).sum())
+    assert clamped_rows > 0 and np.max(np.abs(cmd)) == pytest.approx(0.1)
+    assert np.max(np.abs(applied)) <= 0.05 + 1e-12
+    lines = (run_dir / "events.jsonl").read_text().splitlines()
+    assert len(lines) == len(set(lines))  # no event written twice
+    clamped_events = [e for e in read_events(run_dir) if e["kind"] == "command_clamped"]
+    assert len(clamped_events) == clamped_rows

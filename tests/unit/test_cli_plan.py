@@ -173,3 +173,21 @@ def test_errors_print_as_one_line(
     assert err.startswith("error: tasks file ")
     assert "entry 0 ('a'): target (9, 9) is outside the 2x2 workspace" in err
     assert err.count("\n") == 1
+
+
+def test_plan_reads_the_task_files_run_reads(tmp_path: Path) -> None:
+    """One format for plan and run: names, repeated objects numbered, object specs (plan
+    used to refuse "name" and a repeated object)."""
+    tasks = [
+        {"object": "sphere", "start": [-0.5, 0.5], "target": [0.5, 0.5]},
+        {"object": "sphere", "start": [0.5, -0.5], "target": [-0.5, -0.5]},
+        {"object": "sphere:radius=0.03", "name": "big", "start": [0, 0], "parked": True},
+    ]
+    path = write(tmp_path, tasks)
+    result = invoke("--grid", "3x3", "--tasks", str(path), "--json")
+    assert result.exit_code == 0, result.output
+    paths = {p["object"]: p["modules"] for p in json.loads(result.stdout)["paths"]}
+    assert set(paths) == {"sphere", "sphere-2", "big"}
+    assert paths["sphere"][0] == 0 and paths["sphere"][-1] == 2
+    assert paths["sphere-2"][0] == 8 and paths["sphere-2"][-1] == 6
+    assert set(paths["big"]) == {4} and 4 not in paths["sphere"] + paths["sphere-2"]

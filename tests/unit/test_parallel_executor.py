@@ -108,6 +108,10 @@ def test_task_file_names_repeated_objects(tmp_path: Path) -> None:
         ([{"object": "sphere", "start": [5, 0], "target": [0, 0]}], "outside the 3x3"),
         ([{"object": "sphere", "start": [0, 0], "target": [0, 0], "colour": 1}], "unknown key"),
         (
+            [{"object": "cube", "start": [0, 0], "target": [0.5, 0.5], "parked": True}],
+            "parked object starts in M4 but its target is in M2",  # run used to ignore it
+        ),
+        (
             [
                 {"object": "sphere", "name": "x", "start": [0, 0], "target": [0, 0]},
                 {"object": "cube", "name": "x", "start": [0.5, 0], "target": [0.5, 0]},
