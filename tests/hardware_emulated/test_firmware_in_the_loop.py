@@ -309,8 +309,11 @@ def test_stall_reported(emulator: Path) -> None:
             assert "STALL" in health.faults[0]
             state = bus.read_states()[0]
             assert state.stalled and AxisFlag.DISABLED in state.flags
-            with pytest.raises(BoardRefusedError, match="FAULT"):
+            # the board refuses the target (ERR FAULT); the bus names the latched fault
+            with pytest.raises(StalledActuatorError, match="stall") as refused:
                 bus.set_heights({0: -0.1})
+            assert isinstance(refused.value.__context__, BoardRefusedError)
+            assert refused.value.__context__.code == "FAULT"
             bus.clear_faults()
             bus.enable_all()
             assert not bus.read_states()[0].stalled
