@@ -44,7 +44,7 @@ def main() -> None:
                     result = run_reach(
                         platform,
                         ReachTask(get_object(name), start, target),
-                        ReachConfig(mode=mode),  # type: ignore[arg-type]
+                        ReachConfig(mode=mode),
                     )
                     wall = time.perf_counter() - t1
                 print(

@@ -13,7 +13,7 @@ from mantagrid.layout import Layout
 from mantagrid.objects import get_object, parse_object, with_name
 from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 from mantagrid.platform.tracking import TrackerConfig
-from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+from mantagrid.runtime.reach import CentringConfig, ReachConfig, ReachTask, run_reach
 
 pytestmark = pytest.mark.sim
 
@@ -45,7 +45,7 @@ def test_a_pass_that_cannot_succeed_ends_after_the_bounded_retries() -> None:
         mode="timed",
         schedule=PassingSchedule(h_raise_m=0.02, t_raise_s=0.5, t_settle_s=0.3),
         retry=policy,
-        centre_timeout_s=0.5,
+        centring=CentringConfig(timeout_s=0.5),
     )
     task = ReachTask(sticky, LAYOUT.module_center(0), LAYOUT.module_center(1))
     with FabricPlatform(LAYOUT) as platform:

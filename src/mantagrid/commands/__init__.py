@@ -3,7 +3,8 @@
 Each module exposes ``register(app)``, which adds its commands (or a command group) to the
 top-level Typer app; :func:`register_all` is called once by :mod:`mantagrid.cli`. Modules
 import their heavy dependencies inside the command functions, so ``mantagrid --help`` stays
-fast and needs no optional extra.
+fast and needs no optional extra. Commands may import anything in mantagrid except the
+test harnesses (``mantagrid.testing``).
 """
 
 from __future__ import annotations

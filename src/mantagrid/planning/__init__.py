@@ -2,6 +2,8 @@
 
 Single objects: :func:`manhattan_route`. Many objects: :func:`plan` (prioritized
 space-time A* with a complete LaCAM fallback) under a :class:`SeparationPolicy`.
+
+Imports numpy, ``layout`` and ``errors`` only.
 """
 
 from mantagrid.planning.planner import Plan, PlannerLimits, plan

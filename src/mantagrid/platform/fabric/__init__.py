@@ -1,4 +1,10 @@
-"""The MuJoCo fabric backend (needs the ``sim`` extra: ``pip install 'mantagrid[sim]'``)."""
+"""The MuJoCo fabric backend (needs the ``sim`` extra: ``pip install 'mantagrid[sim]'``).
+
+``config.py`` (its settings), ``builder.py`` (layout + settings + objects -> ``MjModel``,
+apart from stepping), ``platform.py`` (:class:`FabricPlatform`, stepping it behind the
+Platform contract). Imports MuJoCo, ``platform.base``, ``platform.mujoco_base``,
+``platform.tracking`` and the pure layers.
+"""
 
 from mantagrid.errors import require_extra
 
