@@ -83,60 +83,90 @@ def _distances(
     return dist
 
 
-def lacam(problem: PlanProblem, *, budget: int, seed: int = 0) -> list[tuple[int, ...]]:
-    """Configurations ``Q_0 .. Q_T`` of the moving objects (``problem.moving`` order).
-
-    ``Q_0`` is the starts, ``Q_T`` the targets. Raises :class:`InfeasiblePlanError` naming the
-    objects that could not all reach their targets (proved, or the ``budget`` of object
-    search steps ran out).
-    """
-    tasks = problem.tasks
-    agents = problem.moving
-    m = len(agents)
-    graph, policy = problem.graph, problem.policy
-    moves, zone = graph.moves, graph.zone
-    follow, separate_passive = policy.follow, policy.separate_passive
-    separate = policy.kind != "same-module"
-    both_active = not separate_passive
-    starts = tuple(tasks[a].start for a in agents)
-    goals = tuple(tasks[a].target for a in agents)
+def _goal_distances(problem: PlanProblem, goals: tuple[int, ...]) -> list[list[int]]:
+    """For each moving object, BFS steps to its target around the parked objects (and their
+    separation zones, when the policy separates passive objects)."""
     parked = problem.parked_cells
     halo: set[int] = set()
-    if separate_passive:
+    if problem.policy.separate_passive:
         for p in parked:
-            halo.update(zone[p])
-    dist = [_distances(problem, goals[i], parked, halo) for i in range(m)]
-    rng = random.Random(seed)
+            halo.update(problem.graph.zone[p])
+    return [_distances(problem, goal, parked, halo) for goal in goals]
 
-    def aged(parent: _Node, config: tuple[int, ...]) -> tuple[float, ...]:
-        """PIBT priorities: +1 per step away from the target, back to the tie-breaker there."""
-        return tuple(
-            p % 1.0 if config[i] == goals[i] else p + 1.0 for i, p in enumerate(parent.priority)
-        )
 
-    nxt = [-1] * m
-    taken: dict[int, int] = {}
-    assigned: list[int] = []
-    busy = [False] * m  # choosing, while it asks an occupant to make way (not pushable)
-    stuck = [False] * m  # failed to make way once in this step: not pushed again
-    effort = [0]  # candidate checks in this step, capped: the generator is only a heuristic
-    effort_cap = 40 * m + 100
+def _aged(parent: _Node, config: tuple[int, ...], goals: tuple[int, ...]) -> tuple[float, ...]:
+    """PIBT priorities: +1 per step away from the target, back to the tie-breaker there."""
+    return tuple(
+        p % 1.0 if config[i] == goals[i] else p + 1.0 for i, p in enumerate(parent.priority)
+    )
 
-    def check(i: int, v: int, here: tuple[int, ...], occ: dict[int, int]) -> list[int] | None:
+
+class _Generator:
+    """The configuration generator: the next module of every moving object for one node.
+
+    :meth:`load` assigns the objects a constraint node fixes, :meth:`complete` the others
+    (PIBT-style, with priority inheritance); :attr:`effort` counts the candidates weighed
+    since the last :meth:`load`.
+    """
+
+    __slots__ = (
+        "assigned",
+        "both_active",
+        "busy",
+        "dist",
+        "effort",
+        "effort_cap",
+        "follow",
+        "goals",
+        "moves",
+        "nxt",
+        "rng",
+        "separate",
+        "stuck",
+        "taken",
+        "zone",
+    )
+
+    def __init__(
+        self,
+        problem: PlanProblem,
+        goals: tuple[int, ...],
+        dist: list[list[int]],
+        rng: random.Random,
+    ) -> None:
+        policy = problem.policy
+        m = len(goals)
+        self.moves, self.zone = problem.graph.moves, problem.graph.zone
+        self.follow = policy.follow
+        self.separate = policy.kind != "same-module"
+        self.both_active = not policy.separate_passive
+        self.goals, self.dist, self.rng = goals, dist, rng
+        self.nxt = [-1] * m
+        self.taken: dict[int, int] = {}
+        self.assigned: list[int] = []
+        self.busy = [False] * m  # choosing, while it asks an occupant to make way (not pushable)
+        self.stuck = [False] * m  # failed to make way once in this step: not pushed again
+        self.effort = 0  # candidate checks in this step, capped: the generator is a heuristic
+        self.effort_cap = 40 * m + 100
+
+    def check(self, i: int, v: int, here: tuple[int, ...], occ: dict[int, int]) -> list[int] | None:
         """None if ``i`` may not take ``v``; else the unassigned objects it must push away."""
-        if dist[i][v] >= _INF or v in taken:
+        taken = self.taken
+        if self.dist[i][v] >= _INF or v in taken:
             return None
+        nxt = self.nxt
         pushed: list[int] = []
         if v != here[i]:
             j = occ.get(v)
             if j is not None:
-                if not follow or nxt[j] == here[i]:
+                if not self.follow or nxt[j] == here[i]:
                     return None  # follow not allowed, or a swap
                 if nxt[j] == -1:
                     pushed.append(j)
-        if separate:
+        if self.separate:
+            goals, both_active, busy = self.goals, self.both_active, self.busy
             active = v != goals[i]
-            for z in zone[v]:
+            for z in self.zone[v]:
                 k = taken.get(z)
                 if k is not None:
                     other = nxt[k] != goals[k]
@@ -151,82 +181,130 @@ def lacam(problem: PlanProblem, *, budget: int, seed: int = 0) -> list[tuple[int
                     pushed.append(k)
         return pushed
 
-    def undo_to(mark: int) -> None:
+    def _undo_to(self, mark: int) -> None:
+        assigned, nxt, taken = self.assigned, self.nxt, self.taken
         while len(assigned) > mark:
             k = assigned.pop()
             del taken[nxt[k]]
             nxt[k] = -1
 
-    def assign(
-        i: int, here: tuple[int, ...], occ: dict[int, int], depth: int, must_move: bool
+    def _make_way(
+        self, i: int, j: int, here: tuple[int, ...], occ: dict[int, int], depth: int
+    ) -> None:
+        """Ask ``j``, in the module ``i`` wants, to move away now (``i`` enters next step)."""
+        mark = len(self.assigned)
+        self.busy[i] = True
+        if not self._assign(j, here, occ, depth + 1, True):
+            self._undo_to(mark)
+            self.stuck[j] = True
+        self.busy[i] = False
+
+    def _assign(
+        self, i: int, here: tuple[int, ...], occ: dict[int, int], depth: int, must_move: bool
     ) -> bool:
-        di = dist[i]
+        """Choose ``i``'s next module (pushing objects aside as needed); False if none."""
+        nxt, stuck = self.nxt, self.stuck
+        di = self.dist[i]
         stay = here[i]
-        cands = sorted(moves[stay], key=lambda v: (di[v], v in occ and v != stay, rng.random()))
+        rng = self.rng
+        cands = sorted(
+            self.moves[stay], key=lambda v: (di[v], v in occ and v != stay, rng.random())
+        )
         for v in cands:
             if v == stay and must_move:
                 continue
-            effort[0] += 1
-            if effort[0] > effort_cap:
+            self.effort += 1
+            if self.effort > self.effort_cap:
                 return False
-            if not follow and v != stay and di[v] < di[stay] and depth < _MAX_PUSH:
+            if not self.follow and v != stay and di[v] < di[stay] and depth < _MAX_PUSH:
                 j = occ.get(v)
-                if j is not None and nxt[j] == -1 and not busy[j] and not stuck[j]:
-                    # ask the occupant to make way now; ``i`` can enter next step at best
-                    mark = len(assigned)
-                    busy[i] = True
-                    if not assign(j, here, occ, depth + 1, True):
-                        undo_to(mark)
-                        stuck[j] = True
-                    busy[i] = False
+                if j is not None and nxt[j] == -1 and not self.busy[j] and not stuck[j]:
+                    self._make_way(i, j, here, occ, depth)
                     continue
-            pushed = check(i, v, here, occ)
+            pushed = self.check(i, v, here, occ)
             if pushed is None or (pushed and depth >= _MAX_PUSH):
                 continue
             if any(stuck[k] for k in pushed):
                 continue  # already failed to move once in this step
-            mark = len(assigned)
+            mark = len(self.assigned)
             nxt[i] = v
-            taken[v] = i
-            assigned.append(i)
+            self.taken[v] = i
+            self.assigned.append(i)
             for k in pushed:
-                if nxt[k] == -1 and not assign(k, here, occ, depth + 1, True):
+                if nxt[k] == -1 and not self._assign(k, here, occ, depth + 1, True):
                     stuck[k] = True
-                    undo_to(mark)
+                    self._undo_to(mark)
                     break
             else:
                 return True
         return False
 
-    def load(node: _Node, who: tuple[int, ...], where: tuple[int, ...]) -> bool:
+    def load(self, node: _Node, who: tuple[int, ...], where: tuple[int, ...]) -> bool:
         """Assign the constrained objects; False if the constraints contradict the rules."""
         here, occ = node.config, node.occ
-        undo_to(0)
-        effort[0] = 0
-        for i in range(m):
+        nxt, taken, assigned = self.nxt, self.taken, self.assigned
+        stuck = self.stuck
+        self._undo_to(0)
+        self.effort = 0
+        for i in range(len(stuck)):
             stuck[i] = False
         for i, v in zip(who, where, strict=True):
-            if check(i, v, here, occ) is None:
+            if self.check(i, v, here, occ) is None:
                 return False
             nxt[i] = v
             taken[v] = i
             assigned.append(i)
         return True
 
-    def complete(node: _Node) -> tuple[int, ...] | None:
-        """Assign every other object (after :func:`load`)."""
+    def complete(self, node: _Node) -> tuple[int, ...] | None:
+        """Assign every other object (after :meth:`load`)."""
         here, occ = node.config, node.occ
+        nxt, assign = self.nxt, self._assign
         for i in node.order:
             if nxt[i] == -1 and not assign(i, here, occ, 0, False):
                 return None
         return tuple(nxt)
+
+
+def _refine(
+    node: _Node, who: tuple[int, ...], where: tuple[int, ...], gen: _Generator, rng: random.Random
+) -> None:
+    """Queue the constraint nodes one level below ``(who, where)``: the next object in
+    ``node``'s order, at each module it may take (in random order)."""
+    depth = len(who)
+    if depth < len(node.config):
+        i = node.order[depth]
+        here, occ = node.config, node.occ
+        cands = [v for v in gen.moves[here[i]] if gen.check(i, v, here, occ) is not None]
+        rng.shuffle(cands)
+        for v in cands:
+            node.tree.append(((*who, i), (*where, v)))
+
+
+def lacam(problem: PlanProblem, *, budget: int, seed: int = 0) -> list[tuple[int, ...]]:
+    """Configurations ``Q_0 .. Q_T`` of the moving objects (``problem.moving`` order).
+
+    ``Q_0`` is the starts, ``Q_T`` the targets. Raises :class:`InfeasiblePlanError` naming the
+    objects that could not all reach their targets (proved, or the ``budget`` of object
+    search steps ran out).
+    """
+    agents = problem.moving
+    m = len(agents)
+    starts = tuple(problem.tasks[a].start for a in agents)
+    goals = tuple(problem.tasks[a].target for a in agents)
+    dist = _goal_distances(problem, goals)
+    rng = random.Random(seed)  # one stream for the generator and the refinements
+    gen = _Generator(problem, goals, dist, rng)
+
+    def score(config: tuple[int, ...]) -> int:
+        return sum(dist[i][config[i]] for i in range(m))
 
     span = max(1, max((dist[i][starts[i]] for i in range(m)), default=1))
     root = _Node(starts, None, tuple(dist[i][starts[i]] / (span + 1) for i in range(m)))
     explored: dict[tuple[int, ...], _Node] = {starts: root}
     stack = [root]
     work = 0
-    best, best_score = starts, sum(dist[i][starts[i]] for i in range(m))
+    best, best_score = starts, score(starts)
     while stack:
         node = stack[-1]
         if node.config == goals:
@@ -236,41 +314,30 @@ def lacam(problem: PlanProblem, *, budget: int, seed: int = 0) -> list[tuple[int
             continue
         who, where = node.tree.popleft()
         work += m
-        if not load(node, who, where):
+        if not gen.load(node, who, where):
             continue  # no successor obeys these constraints, nor any refinement of them
-        depth = len(who)
-        if depth < m:
-            i = node.order[depth]
-            cands = [
-                v for v in moves[node.config[i]] if check(i, v, node.config, node.occ) is not None
-            ]
-            rng.shuffle(cands)
-            for v in cands:
-                node.tree.append(((*who, i), (*where, v)))
+        _refine(node, who, where, gen, rng)
         if work > budget:
             raise InfeasiblePlanError(
                 f"no plan found within the fallback search budget ({budget} search "
                 f"steps, {len(explored)} configurations); objects not at their targets "
                 f"in the best configuration reached: {_named(problem, best, goals)}"
             )
-        config = complete(node)
-        work += effort[0]
+        config = gen.complete(node)
+        work += gen.effort
         if config is None:
             continue
-        known = explored.get(config)
-        if known is not None:
-            stack.append(known)
-            continue
-        child = _Node(config, node, aged(node, config))
-        explored[config] = child
+        child = explored.get(config)
+        if child is None:
+            child = explored[config] = _Node(config, node, _aged(node, config, goals))
+            child_score = score(config)
+            if child_score < best_score:
+                best, best_score = config, child_score
         stack.append(child)
-        score = sum(dist[i][config[i]] for i in range(m))
-        if score < best_score:
-            best, best_score = config, score
     raise InfeasiblePlanError(
         f"no plan exists: the complete search exhausted all {len(explored)} reachable "
-        f"configurations under the {policy.kind} policy; objects that cannot all reach their "
-        f"targets: {_named(problem, best, goals)}"
+        f"configurations under the {problem.policy.kind} policy; objects that cannot all "
+        f"reach their targets: {_named(problem, best, goals)}"
     )
 
 
