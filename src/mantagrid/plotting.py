@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -160,76 +161,93 @@ def draw_layout(ax: Any, layout: Layout, fabric_margin_m: float = 0.1) -> None:
             )
 
 
-def plot_top_view(
-    layout: Layout,
-    tracks: Mapping[str, ArrayLike],
-    path: str | os.PathLike[str],
-    *,
-    starts: Mapping[str, ArrayLike] | None = None,
-    ends: Mapping[str, ArrayLike] | None = None,
-    targets: Mapping[str, ArrayLike] | None = None,
-    threshold_m: float | None = None,
-    title: str | None = None,
-    fabric_margin_m: float = 0.1,
-) -> Path:
-    """Top view of the platform with object tracks; writes a PNG at 150 dpi.
+_Point = tuple[float, float]
 
-    Platform axes (x right, y up, metres, equal aspect). ``tracks`` maps an object name to
-    an array (N, 2) of xy. Starts (circles) and ends (crosses) default to the first and last
-    finite point of each track; ``targets`` (stars) and, with ``threshold_m``, a circle of
-    that radius around each target are drawn in the object's colour. Returns the path.
-    """
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle
 
+def _finite_rows(arr: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The rows of an (N, 2) track whose x and y are both finite (dropouts removed)."""
+    return arr[np.all(np.isfinite(arr), axis=1)]
+
+
+@dataclass(frozen=True)
+class _TopViewItems:
+    """What a top view draws, checked: tracks, start and end points, targets (by object)."""
+
+    tracks: dict[str, NDArray[np.float64]]
+    starts: dict[str, _Point]
+    ends: dict[str, _Point]
+    targets: dict[str, _Point]
+
+    @classmethod
+    def build(
+        cls,
+        tracks: Mapping[str, ArrayLike],
+        starts: Mapping[str, ArrayLike] | None,
+        ends: Mapping[str, ArrayLike] | None,
+        targets: Mapping[str, ArrayLike] | None,
+    ) -> _TopViewItems:
+        """Starts and ends default to the first and last finite point of each track."""
+        track_arrays = {name: _xy_array(xy, f"track {name!r}") for name, xy in tracks.items()}
+        start_pts: dict[str, _Point] = {}
+        end_pts: dict[str, _Point] = {}
+        for name, arr in track_arrays.items():
+            finite = _finite_rows(arr)
+            if finite.shape[0]:
+                start_pts[name] = (float(finite[0, 0]), float(finite[0, 1]))
+                end_pts[name] = (float(finite[-1, 0]), float(finite[-1, 1]))
+        if starts is not None:
+            start_pts = {name: _point(xy, f"start of {name!r}") for name, xy in starts.items()}
+        if ends is not None:
+            end_pts = {name: _point(xy, f"end of {name!r}") for name, xy in ends.items()}
+        target_pts = {
+            name: _point(xy, f"target of {name!r}") for name, xy in (targets or {}).items()
+        }
+        return cls(track_arrays, start_pts, end_pts, target_pts)
+
+    def names(self) -> list[str]:
+        """Every object named anywhere, in first-seen order (tracks, starts, ends, targets)."""
+        names: list[str] = []
+        for group in (self.tracks, self.starts, self.ends, self.targets):
+            names.extend(name for name in group if name not in names)
+        return names
+
+
+def _check_top_view_sizes(fabric_margin_m: float, threshold_m: float | None) -> None:
     if not (math.isfinite(fabric_margin_m) and fabric_margin_m >= 0):
         raise RunFolderError(f"fabric_margin_m must be >= 0, got {fabric_margin_m!r}")
     if threshold_m is not None and not (math.isfinite(threshold_m) and threshold_m > 0):
         raise RunFolderError(f"threshold_m must be a positive distance, got {threshold_m!r}")
 
-    track_arrays = {name: _xy_array(xy, f"track {name!r}") for name, xy in tracks.items()}
-    start_pts: dict[str, tuple[float, float]] = {}
-    end_pts: dict[str, tuple[float, float]] = {}
-    for name, arr in track_arrays.items():
-        finite = arr[np.all(np.isfinite(arr), axis=1)]
-        if finite.shape[0]:
-            start_pts[name] = (float(finite[0, 0]), float(finite[0, 1]))
-            end_pts[name] = (float(finite[-1, 0]), float(finite[-1, 1]))
-    if starts is not None:
-        start_pts = {name: _point(xy, f"start of {name!r}") for name, xy in starts.items()}
-    if ends is not None:
-        end_pts = {name: _point(xy, f"end of {name!r}") for name, xy in ends.items()}
-    target_pts = {name: _point(xy, f"target of {name!r}") for name, xy in (targets or {}).items()}
 
-    names: list[str] = []
-    for group in (track_arrays, start_pts, end_pts, target_pts):
-        names.extend(name for name in group if name not in names)
-    colour = _colours(names)
+def _fabric_side(layout: Layout, fabric_margin_m: float) -> float:
+    """The longer side of the fabric (the grid and its margin), in metres."""
+    return max(layout.width_m, layout.height_m) + 2 * fabric_margin_m
 
-    half_w = layout.width_m / 2
-    half_h = layout.height_m / 2
-    side = max(layout.width_m, layout.height_m) + 2 * fabric_margin_m
-    scale = 4.2 / max(side, 1e-9)
-    fig = _new_figure(
-        (
-            max(3.0, (layout.width_m + 2 * fabric_margin_m) * scale + 1.8),
-            max(3.0, (layout.height_m + 2 * fabric_margin_m) * scale + 0.6),
-        )
+
+def _top_view_size(layout: Layout, fabric_margin_m: float) -> tuple[float, float]:
+    """Figure size (inches): the fabric at a common scale, room for the legend on the right."""
+    scale = 4.2 / max(_fabric_side(layout, fabric_margin_m), 1e-9)
+    return (
+        max(3.0, (layout.width_m + 2 * fabric_margin_m) * scale + 1.8),
+        max(3.0, (layout.height_m + 2 * fabric_margin_m) * scale + 0.6),
     )
-    ax = fig.add_subplot(1, 1, 1)
-    _paper_style(ax)
 
-    draw_layout(ax, layout, fabric_margin_m)
 
-    for name, arr in track_arrays.items():
+def _draw_items(
+    ax: Any, items: _TopViewItems, colour: Mapping[str, Any], threshold_m: float | None
+) -> None:
+    """Tracks (lines), starts (circles), ends (crosses), targets (stars, threshold circles)."""
+    from matplotlib.patches import Circle
+
+    for name, arr in items.tracks.items():
         ax.plot(arr[:, 0], arr[:, 1], color=colour[name], linewidth=1.4, label=name, zorder=4)
-    for name, (x, y) in start_pts.items():
+    for name, (x, y) in items.starts.items():
         ax.plot(x, y, marker="o", markersize=5, color=colour[name], linestyle="none", zorder=5)
-    for name, (x, y) in end_pts.items():
+    for name, (x, y) in items.ends.items():
         ax.plot(
             x, y, marker="x", markersize=6, mew=1.6, color=colour[name], linestyle="none", zorder=5
         )
-    for name, (x, y) in target_pts.items():
+    for name, (x, y) in items.targets.items():
         ax.plot(
             x,
             y,
@@ -254,44 +272,59 @@ def plot_top_view(
                 )
             )
 
-    # limits: the fabric plus anything drawn outside it
+
+def _set_top_view_limits(
+    ax: Any,
+    layout: Layout,
+    fabric_margin_m: float,
+    items: _TopViewItems,
+    threshold_m: float | None,
+) -> None:
+    """Limits: the fabric plus anything drawn outside it, padded; equal aspect, labels."""
+    half_w = layout.width_m / 2
+    half_h = layout.height_m / 2
     xs = [-half_w - fabric_margin_m, half_w + fabric_margin_m]
     ys = [-half_h - fabric_margin_m, half_h + fabric_margin_m]
-    for arr in track_arrays.values():
-        finite = arr[np.all(np.isfinite(arr), axis=1)]
+    for arr in items.tracks.values():
+        finite = _finite_rows(arr)
         if finite.shape[0]:
             xs += [float(finite[:, 0].min()), float(finite[:, 0].max())]
             ys += [float(finite[:, 1].min()), float(finite[:, 1].max())]
     radius = threshold_m or 0.0
-    for group, r in ((start_pts, 0.0), (end_pts, 0.0), (target_pts, radius)):
+    for group, r in ((items.starts, 0.0), (items.ends, 0.0), (items.targets, radius)):
         for x, y in group.values():
             if math.isfinite(x) and math.isfinite(y):
                 xs += [x - r, x + r]
                 ys += [y - r, y + r]
-    pad = 0.04 * side
+    pad = 0.04 * _fabric_side(layout, fabric_margin_m)
     ax.set_xlim(min(xs) - pad, max(xs) + pad)
     ax.set_ylim(min(ys) - pad, max(ys) + pad)
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x [m]", fontsize=9)
     ax.set_ylabel("y [m]", fontsize=9)
-    if title:
-        ax.set_title(title, fontsize=10)
+
+
+def _top_view_legend(
+    ax: Any, items: _TopViewItems, colour: Mapping[str, Any], threshold_m: float | None
+) -> None:
+    """One line per track, then the marker kinds drawn; none if nothing is drawn."""
+    from matplotlib.lines import Line2D
 
     handles = [
-        Line2D([], [], color=colour[name], linewidth=1.4, label=name) for name in track_arrays
+        Line2D([], [], color=colour[name], linewidth=1.4, label=name) for name in items.tracks
     ]
     markers = []
-    if start_pts:
+    if items.starts:
         markers.append(Line2D([], [], marker="o", color="0.3", linestyle="none", label="start"))
-    if end_pts:
+    if items.ends:
         markers.append(
             Line2D([], [], marker="x", mew=1.6, color="0.3", linestyle="none", label="end")
         )
-    if target_pts:
+    if items.targets:
         markers.append(
             Line2D([], [], marker="*", markersize=9, color="0.3", linestyle="none", label="target")
         )
-    if threshold_m is not None and target_pts:
+    if threshold_m is not None and items.targets:
         markers.append(
             Line2D([], [], color="0.3", linestyle=(0, (2, 2)), label=f"threshold {threshold_m:g} m")
         )
@@ -304,6 +337,39 @@ def plot_top_view(
             frameon=False,
             borderaxespad=0.0,
         )
+
+
+def plot_top_view(
+    layout: Layout,
+    tracks: Mapping[str, ArrayLike],
+    path: str | os.PathLike[str],
+    *,
+    starts: Mapping[str, ArrayLike] | None = None,
+    ends: Mapping[str, ArrayLike] | None = None,
+    targets: Mapping[str, ArrayLike] | None = None,
+    threshold_m: float | None = None,
+    title: str | None = None,
+    fabric_margin_m: float = 0.1,
+) -> Path:
+    """Top view of the platform with object tracks; writes a PNG at 150 dpi.
+
+    Platform axes (x right, y up, metres, equal aspect). ``tracks`` maps an object name to
+    an array (N, 2) of xy. Starts (circles) and ends (crosses) default to the first and last
+    finite point of each track; ``targets`` (stars) and, with ``threshold_m``, a circle of
+    that radius around each target are drawn in the object's colour. Returns the path.
+    """
+    _check_top_view_sizes(fabric_margin_m, threshold_m)
+    items = _TopViewItems.build(tracks, starts, ends, targets)
+    colour = _colours(items.names())
+    fig = _new_figure(_top_view_size(layout, fabric_margin_m))
+    ax = fig.add_subplot(1, 1, 1)
+    _paper_style(ax)
+    draw_layout(ax, layout, fabric_margin_m)
+    _draw_items(ax, items, colour, threshold_m)
+    _set_top_view_limits(ax, layout, fabric_margin_m, items, threshold_m)
+    if title:
+        ax.set_title(title, fontsize=10)
+    _top_view_legend(ax, items, colour, threshold_m)
     fig.tight_layout()
     return _save(fig, path)
 
