@@ -170,10 +170,22 @@ def _exercise(platform: Platform, scene: Scene) -> list[Observation]:
     if not isinstance(platform, Platform):
         _fail("factory.type", f"expected a Platform, got {type(platform).__name__}")
     n = platform.n_actuators
-    lim = platform.limits
+    seen = [_check_reset(platform, scene)]
+    level = platform.level()
+    seen.append(_check_step(platform, scene, seen[-1], level, "apply(level)"))
+    _check_applied(seen[-1], np.zeros(n), "apply(level)")
+    ramp = _in_stroke_pattern(platform)
+    seen.append(_check_step(platform, scene, seen[-1], ramp, "apply(in-stroke)"))
+    _check_applied(seen[-1], ramp, "apply(in-stroke)")
+    seen.append(_check_clamp(platform, scene, seen[-1]))
+    _check_bad_commands_refused(platform)
+    seen.append(_check_usable_after_bad_commands(platform, scene, seen[-1], level))
+    return seen
 
+
+def _check_reset(platform: Platform, scene: Scene) -> Observation:
+    """Reset: a valid observation at time 0 with the level command in force."""
     obs = _check_observation(_reset(platform, scene), platform, scene, "reset")
-    seen = [obs]
     if obs.time_s != 0.0:
         _fail("reset.time", f"reset must return time_s == 0.0, got {obs.time_s!r}")
     if np.any(np.abs(obs.applied_commands) > COMMAND_TOL_M):
@@ -181,33 +193,34 @@ def _exercise(platform: Platform, scene: Scene) -> list[Observation]:
             "reset.level",
             f"reset must leave the level command in force, got {obs.applied_commands}",
         )
+    return obs
 
-    # level command
-    level = platform.level()
-    prev, obs = obs, _apply(platform, level, "apply.type")
-    obs = _check_observation(obs, platform, scene, "apply(level)")
-    seen.append(obs)
-    _check_advance(prev, obs, platform, "apply(level)")
-    _check_applied(obs, np.zeros(n), "apply(level)")
 
-    # an in-stroke, non-level command
-    ramp = _in_stroke_pattern(platform)
-    prev, obs = obs, _apply(platform, ramp, "apply.type")
-    obs = _check_observation(obs, platform, scene, "apply(in-stroke)")
-    seen.append(obs)
-    _check_advance(prev, obs, platform, "apply(in-stroke)")
-    _check_applied(obs, ramp, "apply(in-stroke)")
+def _check_step(
+    platform: Platform,
+    scene: Scene,
+    prev: Observation,
+    commands: FloatArray,
+    what: str,
+    rule: str = "apply.type",
+) -> Observation:
+    """One apply: a valid observation, one control period after ``prev``."""
+    obs = _check_observation(_apply(platform, commands, rule), platform, scene, what)
+    _check_advance(prev, obs, platform, what)
+    return obs
 
-    # out of stroke: first actuator above, second below, the rest level
+
+def _check_clamp(platform: Platform, scene: Scene, prev: Observation) -> Observation:
+    """Out of stroke (the first actuator above, the second below, the rest level): applied
+    clamped to the limits, with a ``command_clamped`` event."""
+    n = platform.n_actuators
+    lim = platform.limits
     wild = np.zeros(n)
     wild[0] = lim.upper_m + 0.05
     wild[1] = lim.lower_m - 0.05
     expected = np.zeros(n)
     expected[0], expected[1] = lim.upper_m, lim.lower_m
-    prev, obs = obs, _apply(platform, wild, "apply.clamp")
-    obs = _check_observation(obs, platform, scene, "apply(out-of-stroke)")
-    seen.append(obs)
-    _check_advance(prev, obs, platform, "apply(out-of-stroke)")
+    obs = _check_step(platform, scene, prev, wild, "apply(out-of-stroke)", "apply.clamp")
     if not np.allclose(obs.applied_commands, expected, rtol=0.0, atol=COMMAND_TOL_M):
         _fail(
             "apply.clamp",
@@ -216,8 +229,12 @@ def _exercise(platform: Platform, scene: Scene) -> list[Observation]:
         )
     if "command_clamped" not in _kinds(obs):
         _fail("apply.clamp", f"clamping must emit a 'command_clamped' event, got {_kinds(obs)}")
+    return obs
 
-    # bad commands raise PlatformError and change nothing
+
+def _check_bad_commands_refused(platform: Platform) -> None:
+    """Wrong-length and non-finite commands raise :class:`PlatformError`."""
+    n = platform.n_actuators
     bad: Sequence[tuple[str, FloatArray]] = (
         ("too long", np.zeros(n + 1)),
         ("too short", np.zeros(n - 1)),
@@ -235,17 +252,22 @@ def _exercise(platform: Platform, scene: Scene) -> list[Observation]:
                 f"a {label} command must raise PlatformError, raised {type(err).__name__}: {err}",
             )
         _fail("apply.bad_commands", f"a {label} command must raise PlatformError, it was accepted")
-    prev, obs = obs, _apply(platform, level, "apply.bad_commands")
-    obs = _check_observation(obs, platform, scene, "apply after bad commands")
-    seen.append(obs)
+
+
+def _check_usable_after_bad_commands(
+    platform: Platform, scene: Scene, prev: Observation, level: FloatArray
+) -> Observation:
+    """After refused commands the next (level) apply works and time moved by one period."""
+    what = "apply after bad commands"
+    obs = _check_observation(_apply(platform, level, "apply.bad_commands"), platform, scene, what)
     if abs(obs.time_s - prev.time_s - platform.control_period_s) > TIME_TOL_S:
         _fail(
             "apply.bad_commands",
             "rejected commands must not advance time or break the platform: after them time "
             f"went from {prev.time_s!r} to {obs.time_s!r} in one apply",
         )
-    _check_applied(obs, np.zeros(n), "apply after bad commands")
-    return seen
+    _check_applied(obs, np.zeros(platform.n_actuators), what)
+    return obs
 
 
 def _check_applied(obs: Observation, commanded: FloatArray, what: str) -> None:
