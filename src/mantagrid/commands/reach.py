@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from mantagrid.commands.common import GridOption, JsonOption, parse_point, print_json
+
+if TYPE_CHECKING:
+    from mantagrid.layout import Layout
+    from mantagrid.runtime.reach_config import ReachResult
 
 ObjectOption = Annotated[str, typer.Option("--object", help="catalogue name or object spec")]
 ModeOption = Annotated[
@@ -48,7 +52,6 @@ def _run(
     name: str,
     default_target: bool,
 ) -> None:
-    from mantagrid.errors import ConfigError
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
     from mantagrid.platform.registry import create_platform
@@ -57,20 +60,7 @@ def _run(
 
     layout = Layout.from_grid(grid)
     spec = resolve_object(obj)
-    start_xy = parse_point(start) if start is not None else layout.module_center(0)
-    if target is not None:
-        target_xy = parse_point(target)
-    elif default_target:
-        target_xy = demo_target(layout)
-    else:
-        raise ConfigError("give a target with --target X,Y")
-    from mantagrid.errors import PointOutsideError
-
-    for what, (x, y) in (("start", start_xy), ("target", target_xy)):
-        try:
-            layout.module_of(x, y)
-        except PointOutsideError as err:
-            raise PointOutsideError(f"--{what}: {err}") from None
+    start_xy, target_xy = _task_points(layout, start, target, default_target)
     reach_config = ReachConfig(
         mode=mode,
         direction=direction,
@@ -90,7 +80,39 @@ def _run(
     with platform:
         render = getattr(platform, "render", None) if video else None
         result, run_dir = run_reach_job(platform, options, render=render)
-    report: dict[str, Any] = {
+    if as_json:
+        print_json(_report(result, run_dir))
+    else:
+        _echo_result(result, run_dir)
+    if not result.success:
+        raise typer.Exit(1)
+
+
+def _task_points(
+    layout: Layout, start: str | None, target: str | None, default_target: bool
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The start (default: M0's centre) and the target (default: the demo's, when allowed),
+    parsed and checked to lie on the grid; the error names the option."""
+    from mantagrid.errors import ConfigError, PointOutsideError
+
+    start_xy = parse_point(start) if start is not None else layout.module_center(0)
+    if target is not None:
+        target_xy = parse_point(target)
+    elif default_target:
+        target_xy = demo_target(layout)
+    else:
+        raise ConfigError("give a target with --target X,Y")
+    for what, (x, y) in (("start", start_xy), ("target", target_xy)):
+        try:
+            layout.module_of(x, y)
+        except PointOutsideError as err:
+            raise PointOutsideError(f"--{what}: {err}") from None
+    return start_xy, target_xy
+
+
+def _report(result: ReachResult, run_dir: Path) -> dict[str, Any]:
+    """The ``--json`` report of a reach."""
+    return {
         "success": result.success,
         "final_error_m": result.final_error_m,
         "time_s": result.time_s,
@@ -100,19 +122,18 @@ def _run(
         "outcome": result.outcome,
         "run_dir": str(run_dir),
     }
-    if as_json:
-        print_json(report)
-    else:
-        error = "n/a" if result.final_error_m is None else f"{result.final_error_m:.4f} m"
-        typer.echo("modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited))
-        typer.echo(
-            f"{'reached' if result.success else 'FAILED (' + result.outcome + ')'}: "
-            f"final error {error} after {result.time_s:.1f} s simulated, "
-            f"{result.transfers} transfer(s), {result.retries} retry(ies)"
-        )
-        typer.echo(f"run folder: {run_dir}")
-    if not result.success:
-        raise typer.Exit(1)
+
+
+def _echo_result(result: ReachResult, run_dir: Path) -> None:
+    """The text report of a reach: the route taken, the outcome, the run folder."""
+    error = "n/a" if result.final_error_m is None else f"{result.final_error_m:.4f} m"
+    typer.echo("modules visited: " + " -> ".join(f"M{m}" for m in result.modules_visited))
+    typer.echo(
+        f"{'reached' if result.success else 'FAILED (' + result.outcome + ')'}: "
+        f"final error {error} after {result.time_s:.1f} s simulated, "
+        f"{result.transfers} transfer(s), {result.retries} retry(ies)"
+    )
+    typer.echo(f"run folder: {run_dir}")
 
 
 def demo_target(layout: object) -> tuple[float, float]:
