@@ -193,7 +193,6 @@ class SurfaceShape:
     ) -> Any:
         """(z, dz/dx, dz/dy, on_sheet) and, when ``rates`` are given, the interpolated
         rate as a fifth array."""
-        params = self.params
         pitch = self.layout.pitch_m
         cols = self.layout.cols
         c, r, u, v, beyond_c, beyond_r = self._cell(x, y)
@@ -210,11 +209,46 @@ class SurfaceShape:
         plane = w00 * h00 + w10 * h10 + w01 * h01 + w11 * h11
         dplane_du = (h10 - h00) + twist * v
         dplane_dv = (h01 - h00) + twist * u
-        sag_h, sag_v, sag_i = (part.reshape(-1) for part in sags)
         module = r * cols + c
+        left = corner - r  # r * (cols + 1) + c: the module's left boundary
+        sag, dsag_du, dsag_dv = self._sag(sags, module, left, u, v)
+        z = plane - sag
+        grad_x = (dplane_du - dsag_du) * (1.0 / pitch)
+        grad_y = (dsag_dv - dplane_dv) * (1.0 / pitch)
+        z, grad_x, grad_y, on_sheet = self._margin(
+            z, grad_x, grad_y, beyond_c * pitch, beyond_r * pitch
+        )
+        result = (
+            np.asarray(z, dtype=float),
+            np.asarray(grad_x, dtype=float),
+            np.asarray(grad_y, dtype=float),
+            np.asarray(on_sheet, dtype=bool),
+        )
+        if rates is None:
+            return result
+        rise = (
+            w00 * rates[corner]
+            + w10 * rates[corner + 1]
+            + w01 * rates[corner + cols + 1]
+            + w11 * rates[corner + cols + 2]
+        )
+        return (*result, np.asarray(rise, dtype=float))
+
+    def _sag(
+        self,
+        sags: tuple[FloatArray, FloatArray, FloatArray],
+        module: NDArray[np.int_],
+        left: NDArray[np.int_],
+        u: FloatArray,
+        v: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The sag field (the Coons patch of the boundary sags plus the interior bump) at
+        (u, v) of each point's module, and its derivatives in u and v."""
+        params = self.params
+        cols = self.layout.cols
+        sag_h, sag_v, sag_i = (part.reshape(-1) for part in sags)
         s_top = sag_h[module]
         s_bottom = sag_h[module + cols]
-        left = corner - r  # r * (cols + 1) + c: the module's left boundary
         s_left = sag_v[left]
         s_right = sag_v[left + 1]
         eu, deu = _profile_and_slope(u, params.edge_profile_exponent)
@@ -234,39 +268,32 @@ class SurfaceShape:
             sag = sag + s_in * bu * bv
             dsag_du = dsag_du + s_in * dbu * bv
             dsag_dv = dsag_dv + s_in * bu * dbv
-        z = plane - sag
-        grad_x = (dplane_du - dsag_du) * (1.0 / pitch)
-        grad_y = (dsag_dv - dplane_dv) * (1.0 / pitch)
-        out_x = beyond_c * pitch
-        out_y = beyond_r * pitch
-        if out_x.any() or out_y.any():
-            # the hanging margin: droop with the distance outwards, no slope along the
-            # boundary from the clamped patch (u or v is constant there)
-            outside = np.hypot(out_x, out_y)
-            safe = np.where(outside > 0.0, outside, 1.0)
-            droop = params.margin_droop
-            z = z - droop * outside
-            grad_x = np.where(out_x == 0.0, grad_x, 0.0) - droop * out_x / safe
-            grad_y = np.where(out_y == 0.0, grad_y, 0.0) + droop * out_y / safe
-            reach = params.margin_m + 1e-9
-            on_sheet = (np.abs(out_x) <= reach) & (np.abs(out_y) <= reach)
-        else:
-            on_sheet = np.ones(np.shape(z), dtype=bool)
-        result = (
-            np.asarray(z, dtype=float),
-            np.asarray(grad_x, dtype=float),
-            np.asarray(grad_y, dtype=float),
-            np.asarray(on_sheet, dtype=bool),
-        )
-        if rates is None:
-            return result
-        rise = (
-            w00 * rates[corner]
-            + w10 * rates[corner + 1]
-            + w01 * rates[corner + cols + 1]
-            + w11 * rates[corner + cols + 2]
-        )
-        return (*result, np.asarray(rise, dtype=float))
+        return sag, dsag_du, dsag_dv
+
+    def _margin(
+        self,
+        z: FloatArray,
+        grad_x: FloatArray,
+        grad_y: FloatArray,
+        out_x: FloatArray,
+        out_y: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
+        """Height, gradient and on-sheet mask with the hanging margin applied to the points
+        ``out_x``, ``out_y`` metres beyond the actuator grid (zero for points over it)."""
+        if not (out_x.any() or out_y.any()):
+            return z, grad_x, grad_y, np.ones(np.shape(z), dtype=bool)
+        # the hanging margin: droop with the distance outwards, no slope along the
+        # boundary from the clamped patch (u or v is constant there)
+        params = self.params
+        outside = np.hypot(out_x, out_y)
+        safe = np.where(outside > 0.0, outside, 1.0)
+        droop = params.margin_droop
+        z = z - droop * outside
+        grad_x = np.where(out_x == 0.0, grad_x, 0.0) - droop * out_x / safe
+        grad_y = np.where(out_y == 0.0, grad_y, 0.0) + droop * out_y / safe
+        reach = params.margin_m + 1e-9
+        on_sheet = (np.abs(out_x) <= reach) & (np.abs(out_y) <= reach)
+        return z, grad_x, grad_y, on_sheet
 
     # ------------------------------------------------------------------ one point at a time
     def contact_planes_few(
