@@ -15,45 +15,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from mantagrid.errors import ConfigError, NatNetEncodeError
-from mantagrid.mocap.natnet.messages import (
-    SUPPORTED_VERSIONS,
-    AnalogData,
-    Asset,
-    AssetDescription,
-    CameraDescription,
-    ConnectRequest,
-    DataDescription,
-    DataDescriptionType,
-    DeviceDescription,
-    Disconnect,
-    DisconnectByTimeout,
-    DiscoveryRequest,
-    EchoRequest,
-    EchoResponse,
-    ForcePlateDescription,
-    FrameOfData,
-    KeepAlive,
-    LabeledMarker,
-    MarkerSetDescription,
-    Message,
-    MessageId,
-    MessageString,
-    ModelDefinitions,
-    Request,
-    RequestFrameOfData,
-    RequestModelDefinitions,
-    Response,
-    RigidBodyDescription,
-    RigidBodyPose,
-    ServerInfo,
-    SkeletonDescription,
-    UnknownDescription,
-    UnrecognizedRequest,
-    Version,
-    VersionLike,
-    as_version,
-    is_supported,
-)
+from mantagrid.mocap.natnet import messages as msg
 from mantagrid.mocap.natnet.wire import HEADER, NAME_FIELD
 
 MAX_BODY = 0xFFFF
@@ -85,7 +47,7 @@ def _fixed_str(text: str, size: int = NAME_FIELD) -> bytes:
     return raw.ljust(size, b"\0")
 
 
-def _version(version: Version) -> bytes:
+def _version(version: msg.Version) -> bytes:
     return struct.pack("<4B", *version)
 
 
@@ -102,7 +64,7 @@ def _sized(parts: list[bytes], count: int, body: bytes, sized: bool) -> None:
 
 
 # ---------------------------------------------------------------- frame of data
-def _rigid_body(body: RigidBodyPose, v: Version) -> bytes:
+def _rigid_body(body: msg.RigidBodyPose, v: msg.Version) -> bytes:
     params = (body.extra_params & 0xFFFE) | (1 if body.valid else 0)
     if v.major >= 3:
         return _RB_3.pack(body.id, *body.position, *body.quaternion_xyzw, body.mean_error, params)
@@ -117,11 +79,11 @@ def _rigid_body(body: RigidBodyPose, v: Version) -> bytes:
     return b"".join(parts)
 
 
-def _rigid_bodies(bodies: Sequence[RigidBodyPose], v: Version) -> bytes:
+def _rigid_bodies(bodies: Sequence[msg.RigidBodyPose], v: msg.Version) -> bytes:
     return b"".join(_rigid_body(body, v) for body in bodies)
 
 
-def _labeled(marker: LabeledMarker, v: Version) -> bytes:
+def _labeled(marker: msg.LabeledMarker, v: msg.Version) -> bytes:
     if v.major >= 3:
         return _LABELED_3.pack(
             marker.id, *marker.position, marker.size, marker.params, marker.residual
@@ -131,7 +93,7 @@ def _labeled(marker: LabeledMarker, v: Version) -> bytes:
     return _LABELED_23.pack(marker.id, *marker.position, marker.size)
 
 
-def _analog(item: AnalogData) -> bytes:
+def _analog(item: msg.AnalogData) -> bytes:
     parts = [_i32(item.id), _i32(len(item.channels))]
     for channel in item.channels:
         parts.append(_i32(len(channel)))
@@ -139,7 +101,7 @@ def _analog(item: AnalogData) -> bytes:
     return b"".join(parts)
 
 
-def _asset(asset: Asset) -> bytes:
+def _asset(asset: msg.Asset) -> bytes:
     parts = [_i32(asset.id), _i32(len(asset.rigid_bodies))]
     for body in asset.rigid_bodies:
         parts.append(
@@ -155,7 +117,7 @@ def _asset(asset: Asset) -> bytes:
     return b"".join(parts)
 
 
-def encode_frame_body(frame: FrameOfData, v: Version) -> bytes:
+def encode_frame_body(frame: msg.FrameOfData, v: msg.Version) -> bytes:
     """The body of a NAT_FRAMEOFDATA packet."""
     sized = v >= (4, 1)
     parts = [_i32(frame.frame_number)]
@@ -212,7 +174,7 @@ def encode_frame_body(frame: FrameOfData, v: Version) -> bytes:
 
 
 # ---------------------------------------------------------------- model definitions
-def _rigid_body_description(d: RigidBodyDescription, v: Version) -> bytes:
+def _rigid_body_description(d: msg.RigidBodyDescription, v: msg.Version) -> bytes:
     parts = [_cstr(d.name), struct.pack("<ii3f", d.id, d.parent_id, *d.offset)]
     if v >= (4, 2):
         parts.append(struct.pack("<4f", *d.orientation_xyzw))
@@ -225,7 +187,7 @@ def _rigid_body_description(d: RigidBodyDescription, v: Version) -> bytes:
     return b"".join(parts)
 
 
-def _skeleton_description(d: SkeletonDescription, v: Version) -> bytes:
+def _skeleton_description(d: msg.SkeletonDescription, v: msg.Version) -> bytes:
     bones = b"".join(_rigid_body_description(b, v) for b in d.rigid_bodies)
     return _cstr(d.name) + _i32(d.id) + _i32(len(d.rigid_bodies)) + bones
 
@@ -234,7 +196,7 @@ def _names(names: Sequence[str]) -> bytes:
     return _i32(len(names)) + b"".join(_cstr(name) for name in names)
 
 
-def _force_plate_description(d: ForcePlateDescription, v: Version) -> bytes:
+def _force_plate_description(d: msg.ForcePlateDescription, v: msg.Version) -> bytes:
     if v.major < 3:
         raise NatNetEncodeError("force plate descriptions are encoded for NatNet 3.0+ only")
     matrix = [x for row in d.calibration_matrix for x in row]
@@ -253,7 +215,7 @@ def _force_plate_description(d: ForcePlateDescription, v: Version) -> bytes:
     )
 
 
-def _device_description(d: DeviceDescription, v: Version) -> bytes:
+def _device_description(d: msg.DeviceDescription, v: msg.Version) -> bytes:
     if v.major < 3:
         raise NatNetEncodeError("device descriptions are encoded for NatNet 3.0+ only")
     return b"".join(
@@ -267,11 +229,11 @@ def _device_description(d: DeviceDescription, v: Version) -> bytes:
     )
 
 
-def _camera_description(d: CameraDescription, v: Version) -> bytes:
+def _camera_description(d: msg.CameraDescription, v: msg.Version) -> bytes:
     return _cstr(d.name) + struct.pack("<3f4f", *d.position, *d.orientation_xyzw)
 
 
-def _asset_description(d: AssetDescription, v: Version) -> bytes:
+def _asset_description(d: msg.AssetDescription, v: msg.Version) -> bytes:
     parts = [_cstr(d.name), struct.pack("<iii", d.asset_type, d.id, len(d.rigid_bodies))]
     parts.extend(_rigid_body_description(b, v) for b in d.rigid_bodies)
     parts.append(_i32(len(d.markers)))
@@ -280,23 +242,23 @@ def _asset_description(d: AssetDescription, v: Version) -> bytes:
     return b"".join(parts)
 
 
-def _marker_set_description(d: MarkerSetDescription, v: Version) -> bytes:
+def _marker_set_description(d: msg.MarkerSetDescription, v: msg.Version) -> bytes:
     return _cstr(d.name) + _names(d.marker_names)
 
 
-_DESCRIPTION_ENCODERS: dict[type[Any], tuple[int, Callable[[Any, Version], bytes]]] = {
-    MarkerSetDescription: (DataDescriptionType.MARKER_SET, _marker_set_description),
-    RigidBodyDescription: (DataDescriptionType.RIGID_BODY, _rigid_body_description),
-    SkeletonDescription: (DataDescriptionType.SKELETON, _skeleton_description),
-    ForcePlateDescription: (DataDescriptionType.FORCE_PLATE, _force_plate_description),
-    DeviceDescription: (DataDescriptionType.DEVICE, _device_description),
-    CameraDescription: (DataDescriptionType.CAMERA, _camera_description),
-    AssetDescription: (DataDescriptionType.ASSET, _asset_description),
+_DESCRIPTION_ENCODERS: dict[type[Any], tuple[int, Callable[[Any, msg.Version], bytes]]] = {
+    msg.MarkerSetDescription: (msg.DataDescriptionType.MARKER_SET, _marker_set_description),
+    msg.RigidBodyDescription: (msg.DataDescriptionType.RIGID_BODY, _rigid_body_description),
+    msg.SkeletonDescription: (msg.DataDescriptionType.SKELETON, _skeleton_description),
+    msg.ForcePlateDescription: (msg.DataDescriptionType.FORCE_PLATE, _force_plate_description),
+    msg.DeviceDescription: (msg.DataDescriptionType.DEVICE, _device_description),
+    msg.CameraDescription: (msg.DataDescriptionType.CAMERA, _camera_description),
+    msg.AssetDescription: (msg.DataDescriptionType.ASSET, _asset_description),
 }
 
 
-def _dataset(d: DataDescription, v: Version) -> tuple[int, bytes]:
-    if isinstance(d, UnknownDescription):
+def _dataset(d: msg.DataDescription, v: msg.Version) -> tuple[int, bytes]:
+    if isinstance(d, msg.UnknownDescription):
         if v < (4, 1):
             raise NatNetEncodeError(f"an unknown dataset (type {d.type}) needs NatNet 4.1+")
         return d.type, d.raw
@@ -304,7 +266,7 @@ def _dataset(d: DataDescription, v: Version) -> tuple[int, bytes]:
     return kind, encoder(d, v)
 
 
-def encode_model_definitions_body(defs: ModelDefinitions, v: Version) -> bytes:
+def encode_model_definitions_body(defs: msg.ModelDefinitions, v: msg.Version) -> bytes:
     """The body of a NAT_MODELDEF packet."""
     parts = [_i32(len(defs.datasets))]
     for dataset in defs.datasets:
@@ -317,11 +279,11 @@ def encode_model_definitions_body(defs: ModelDefinitions, v: Version) -> bytes:
 
 
 # ---------------------------------------------------------------- command channel
-def _sender_body(m: ConnectRequest | DiscoveryRequest, v: Version) -> bytes:
+def _sender_body(m: msg.ConnectRequest | msg.DiscoveryRequest, v: msg.Version) -> bytes:
     return _fixed_str(m.app_name) + _version(m.app_version) + _version(m.natnet_version)
 
 
-def _server_info_body(m: ServerInfo, v: Version) -> bytes:
+def _server_info_body(m: msg.ServerInfo, v: msg.Version) -> bytes:
     body = _fixed_str(m.app_name) + _version(m.app_version) + _version(m.natnet_version)
     if m.connection is not None:
         c = m.connection
@@ -334,7 +296,7 @@ def _server_info_body(m: ServerInfo, v: Version) -> bytes:
     return body
 
 
-def _response_body(m: Response, v: Version) -> bytes:
+def _response_body(m: msg.Response, v: msg.Version) -> bytes:
     if (m.code is None) == (m.text is None):
         raise NatNetEncodeError("a Response carries either a code or a text, not both")
     if m.code is not None:
@@ -345,35 +307,35 @@ def _response_body(m: Response, v: Version) -> bytes:
     return body
 
 
-def _empty(m: Message, v: Version) -> bytes:
+def _empty(m: msg.Message, v: msg.Version) -> bytes:
     return b""
 
 
-_ENCODERS: dict[type[Any], tuple[int, Callable[[Any, Version], bytes]]] = {
-    ConnectRequest: (MessageId.CONNECT, _sender_body),
-    DiscoveryRequest: (MessageId.DISCOVERY, _sender_body),
-    ServerInfo: (MessageId.SERVERINFO, _server_info_body),
-    Request: (MessageId.REQUEST, lambda m, v: _cstr(m.command)),
-    Response: (MessageId.RESPONSE, _response_body),
-    RequestModelDefinitions: (MessageId.REQUEST_MODELDEF, _empty),
-    ModelDefinitions: (MessageId.MODELDEF, encode_model_definitions_body),
-    RequestFrameOfData: (MessageId.REQUEST_FRAMEOFDATA, _empty),
-    FrameOfData: (MessageId.FRAMEOFDATA, encode_frame_body),
-    MessageString: (MessageId.MESSAGESTRING, lambda m, v: _cstr(m.text)),
-    Disconnect: (MessageId.DISCONNECT, _empty),
-    KeepAlive: (MessageId.KEEPALIVE, _empty),
-    DisconnectByTimeout: (MessageId.DISCONNECTBYTIMEOUT, _empty),
-    EchoRequest: (MessageId.ECHOREQUEST, lambda m, v: struct.pack("<Q", m.timestamp)),
-    EchoResponse: (
-        MessageId.ECHORESPONSE,
+_ENCODERS: dict[type[Any], tuple[int, Callable[[Any, msg.Version], bytes]]] = {
+    msg.ConnectRequest: (msg.MessageId.CONNECT, _sender_body),
+    msg.DiscoveryRequest: (msg.MessageId.DISCOVERY, _sender_body),
+    msg.ServerInfo: (msg.MessageId.SERVERINFO, _server_info_body),
+    msg.Request: (msg.MessageId.REQUEST, lambda m, v: _cstr(m.command)),
+    msg.Response: (msg.MessageId.RESPONSE, _response_body),
+    msg.RequestModelDefinitions: (msg.MessageId.REQUEST_MODELDEF, _empty),
+    msg.ModelDefinitions: (msg.MessageId.MODELDEF, encode_model_definitions_body),
+    msg.RequestFrameOfData: (msg.MessageId.REQUEST_FRAMEOFDATA, _empty),
+    msg.FrameOfData: (msg.MessageId.FRAMEOFDATA, encode_frame_body),
+    msg.MessageString: (msg.MessageId.MESSAGESTRING, lambda m, v: _cstr(m.text)),
+    msg.Disconnect: (msg.MessageId.DISCONNECT, _empty),
+    msg.KeepAlive: (msg.MessageId.KEEPALIVE, _empty),
+    msg.DisconnectByTimeout: (msg.MessageId.DISCONNECTBYTIMEOUT, _empty),
+    msg.EchoRequest: (msg.MessageId.ECHOREQUEST, lambda m, v: struct.pack("<Q", m.timestamp)),
+    msg.EchoResponse: (
+        msg.MessageId.ECHORESPONSE,
         lambda m, v: struct.pack("<QQ", m.request_timestamp, m.received_ticks),
     ),
-    UnrecognizedRequest: (MessageId.UNRECOGNIZED_REQUEST, _empty),
+    msg.UnrecognizedRequest: (msg.MessageId.UNRECOGNIZED_REQUEST, _empty),
 }
 
 
-def _make_encoder(message_type: type[Any]) -> Callable[[Any, VersionLike], bytes]:
-    def encoder(message: Any, version: VersionLike) -> bytes:
+def _make_encoder(message_type: type[Any]) -> Callable[[Any, msg.VersionLike], bytes]:
+    def encoder(message: Any, version: msg.VersionLike) -> bytes:
         if not isinstance(message, message_type):
             raise NatNetEncodeError(
                 f"this encoder takes a {message_type.__name__}, not {type(message).__name__}"
@@ -385,20 +347,22 @@ def _make_encoder(message_type: type[Any]) -> Callable[[Any, VersionLike], bytes
     return encoder
 
 
-ENCODERS: dict[type[Any], Callable[[Any, VersionLike], bytes]] = {
+ENCODERS: dict[type[Any], Callable[[Any, msg.VersionLike], bytes]] = {
     message_type: _make_encoder(message_type) for message_type in _ENCODERS
 }
 """Message class -> function ``(message, version) -> packet bytes``, one per message type."""
 
 
-def encode_packet(message: Message, version: VersionLike) -> bytes:
+def encode_packet(message: msg.Message, version: msg.VersionLike) -> bytes:
     """One whole NatNet packet (header and body) for ``message`` in bitstream ``version``."""
     try:
-        v = as_version(version)
+        v = msg.as_version(version)
     except ConfigError as exc:
         raise NatNetEncodeError(str(exc)) from None
-    if not is_supported(v):
-        raise NatNetEncodeError(f"unsupported NatNet version {v} (supported: {SUPPORTED_VERSIONS})")
+    if not msg.is_supported(v):
+        raise NatNetEncodeError(
+            f"unsupported NatNet version {v} (supported: {msg.SUPPORTED_VERSIONS})"
+        )
     entry = _ENCODERS.get(type(message))
     if entry is None:
         raise NatNetEncodeError(f"no NatNet encoder for {type(message).__name__}")
