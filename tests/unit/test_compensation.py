@@ -11,7 +11,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mantagrid.control.compensation import (
-    PAPER_STABILISE_HEIGHT_M,
     STRATEGIES,
     Compensation,
     Level,
@@ -161,7 +160,6 @@ def test_none_keeps_the_free_actuators_level() -> None:
 
 def test_stabilise_raises_the_passive_modules_non_shared_actuators() -> None:
     # the paper: 0.35 m on a 0-0.4 m stroke whose middle is 0.2 m -> +0.15 m on ours
-    assert math.isclose(PAPER_STABILISE_HEIGHT_M, 0.15, abs_tol=1e-12)
     pid = {0: 0.02, 1: -0.01, 3: 0.03, 4: -0.02}
     out = STRATEGIES["stabilise"].compensate(L2, [0], pid, passive=[2])
     assert out.keys() == {6, 7}
@@ -364,15 +362,19 @@ def test_bounded_lstsq_rejects_bad_input() -> None:
 # --------------------------------------------------------------------- registry and errors
 def test_registry_and_parameters() -> None:
     assert set(STRATEGIES) == {"none", "stabilise", "mirror", "full-mirror", "half-mirror", "level"}
-    assert get_strategy("level", rings=2).describe() == {
-        "strategy": "level",
-        "rings": 2,
-        "contain": False,
-        "offset_weight": 0.01,
-        "empty_weight": 0.1,
-        "ridge": 1e-7,
-    }
-    assert get_strategy("half-mirror").describe() == {"strategy": "half-mirror", "fraction": 0.5}
+    # describe() goes into a run folder's config: it names the strategy and every parameter
+    # that shapes its answer, so that the strategy can be rebuilt from it exactly (each
+    # parameter of each strategy is away from its default in one of these)
+    changed = [
+        *all_strategies(),
+        get_strategy("full-mirror", fraction=0.8),
+        get_strategy("half-mirror", fraction=0.3),
+        get_strategy("level", offset_weight=0.5, empty_weight=0.3, ridge=1e-5),
+    ]
+    for strategy in changed:
+        described = strategy.describe()
+        rebuilt = get_strategy(described.pop("strategy"), **described)
+        assert rebuilt == strategy, strategy
     with pytest.raises(ConfigError, match="unknown compensation strategy"):
         get_strategy("magic")
     with pytest.raises(ConfigError, match="no parameter"):

@@ -91,7 +91,11 @@ def test_true_positions_before_reset_and_config_is_strict() -> None:
         MockConfig(unknown_setting=1)  # type: ignore[call-arg]
     with pytest.raises(ConfigError):
         MockConfig(timestep_s=0.0)
-    assert MockPlatform(LAYOUT).describe()["mock"]["fabric_margin_m"] == 0.1
+    # describe() (a run folder's record of the backend) gives back the config in use
+    config = MockConfig(
+        fabric_margin_m=0.25, drag_per_s=3.0, tracker=TrackerConfig(noise_std_m=0.004)
+    )
+    assert MockConfig(**MockPlatform(LAYOUT, config).describe()["mock"]) == config
 
 
 def test_actuators_follow_a_first_order_lag() -> None:

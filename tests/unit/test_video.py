@@ -67,6 +67,10 @@ def test_odd_sizes_are_padded(tmp_path: Path) -> None:
     frames = _read(path)
     assert len(frames) == 3
     assert frames[0].shape == (48, 64, 3)
+    reader = iio.get_reader(path, format="FFMPEG")
+    fps = reader.get_meta_data()["fps"]
+    reader.close()
+    assert fps == pytest.approx(video.DEFAULT_FPS)  # no fps given: the default reaches the file
 
 
 def test_pad_to_even_repeats_edges() -> None:
@@ -132,4 +136,3 @@ def test_bad_fps_refused(tmp_path: Path) -> None:
     for fps in (0, -1.0, float("nan")):
         with pytest.raises(RunFolderError, match="fps"):
             VideoWriter(tmp_path / "x.mp4", fps=fps)
-    assert video.DEFAULT_FPS == 30
