@@ -71,6 +71,11 @@ def test_top_view_is_wider_than_tall_for_a_wide_grid(tmp_path: Path) -> None:
     assert width > 1.5 * height
 
 
+def _aspect(path: Path) -> float:
+    height, width = imread(path).shape[:2]
+    return width / height
+
+
 def test_top_view_explicit_starts_ends_and_nan_gaps(tmp_path: Path) -> None:
     tracks = _tracks()
     tracks["box"][10:15] = np.nan  # tracking dropout
@@ -83,6 +88,13 @@ def test_top_view_explicit_starts_ends_and_nan_gaps(tmp_path: Path) -> None:
         fabric_margin_m=0.0,
     )
     _check_png(path)
+    # an explicit start is drawn where it is given, not at the track's first point: one a
+    # metre left of the grid widens the view (equal aspect, so the image gets wider)
+    plain = plot_top_view(LAYOUT, tracks, tmp_path / "plain.png", fabric_margin_m=0.0)
+    far = plot_top_view(
+        LAYOUT, tracks, tmp_path / "far.png", starts={"box": (-1.5, 0.0)}, fabric_margin_m=0.0
+    )
+    assert _aspect(far) > 1.4 * _aspect(plain)
 
 
 def test_no_side_effects_and_no_pyplot(tmp_path: Path) -> None:
