@@ -8,6 +8,8 @@ import sys
 
 import pytest
 
+from mantagrid.objects import catalogue_names, get_object
+
 
 def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
@@ -42,13 +44,33 @@ def test_layout_json_for_a_large_grid() -> None:
     assert len(data["actuators"]) == 17 * 4 and len(data["modules"]) == 48
 
 
+def _table_rows(text: str) -> list[list[str]]:
+    """The cells of the first line of each row of a rich table (rows wrap onto more lines)."""
+    rows = []
+    for line in text.splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("│").split("│")]
+        if line.startswith("│") and cells[0]:
+            rows.append(cells)
+    return rows
+
+
 def test_objects_lists_the_catalogue() -> None:
     result = run_cli("objects", "--json")
     assert result.returncode == 0
-    names = [entry["name"] for entry in json.loads(result.stdout)]
-    assert names == ["sphere", "cube", "puck", "apple", "cylinder", "egg", "dice"]
+    entries = json.loads(result.stdout)
+    assert [entry["name"] for entry in entries] == catalogue_names()
+    for entry in entries:  # SI units, as the catalogue holds them
+        spec = get_object(entry["name"])
+        assert (entry["shape"], entry["mass_kg"]) == (spec.shape, spec.mass_kg)
+        assert entry["size_m"] == list(spec.size)
     table = run_cli("objects")
-    assert "egg" in table.stdout and "61.2" in table.stdout
+    assert table.returncode == 0
+    rows = _table_rows(table.stdout)
+    assert [row[0] for row in rows] == catalogue_names()
+    for name, shape, mass_g, *_ in rows:  # the table in grams
+        spec = get_object(name)
+        assert shape == spec.shape
+        assert float(mass_g) == pytest.approx(spec.mass_kg * 1000)
 
 
 @pytest.mark.parametrize(

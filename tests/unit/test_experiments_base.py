@@ -11,11 +11,13 @@ import pytest
 
 from mantagrid.errors import ExperimentError
 from mantagrid.experiments import get_experiment
+from mantagrid.experiments.interference.scenarios import PAPER_SCENARIOS, SCENARIOS
 from mantagrid.experiments.passing import positional_deviation, resample
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.runner import run_trials
 from mantagrid.experiments.tables import markdown_table, mean, write_table
 from mantagrid.experiments.trials import Trial
+from mantagrid.objects import get_object
 
 CALLS: list[str] = []
 
@@ -73,10 +75,29 @@ def test_mean_skips_missing_values() -> None:
     assert mean([None]) is None
 
 
-def test_paper_reference_is_packaged() -> None:
-    ref = paper_reference()
-    assert ref["experiments"]["target_reaching"]["threshold_m"] == 0.03
-    assert len(ref["interference"]["rows"]) == 8
+def _named_objects(entry: object) -> list[str]:
+    """Every name under an ``objects`` key, at any depth of the reference."""
+    if isinstance(entry, dict):
+        found = list(entry.get("objects", [])) if isinstance(entry.get("objects"), list) else []
+        return found + [name for value in entry.values() for name in _named_objects(value)]
+    return []
+
+
+def test_the_packaged_paper_reference_agrees_with_the_code_that_quotes_it() -> None:
+    ref = paper_reference()  # read from the installed package, not from the source tree
+    # Table I is transcribed twice, in the reference and in the catalogue: the masses agree
+    # (the paper's names, such as "disk", are catalogue aliases)
+    for name, entry in ref["objects"].items():
+        assert get_object(name).mass_kg * 1000 == pytest.approx(entry["mass_g"]), name
+    named = _named_objects(ref["experiments"])
+    assert named and all(get_object(name) for name in named)
+    # Table II: one row per (paper scenario, passive object) of the interference experiment
+    rows = [(row["scenario"], row["object"]) for row in ref["interference"]["rows"]]
+    assert len(set(rows)) == len(rows)
+    scenarios = {SCENARIOS[key].paper_row: SCENARIOS[key] for key in PAPER_SCENARIOS}
+    assert {scenario for scenario, _ in rows} == set(scenarios)
+    for scenario, obj in rows:
+        assert obj in scenarios[scenario].objects, (scenario, obj)
 
 
 def test_resample_is_uniform_in_arc_length() -> None:
