@@ -10,7 +10,9 @@ from mantagrid.control.arbiter import ROLES, ActuatorRequest, arbitrate
 from mantagrid.errors import ControlError
 from mantagrid.layout import Layout
 
-RANK = {role: i for i, role in enumerate(ROLES)}  # 0 = highest priority
+# the documented priority (the module docstring's rule 1), written here, not read from ROLES
+PRIORITY = ("passing", "positioning", "compensation", "hold")
+RANK = {role: i for i, role in enumerate(PRIORITY)}  # 0 = highest priority
 LAYOUT = Layout(3, 3)
 
 
