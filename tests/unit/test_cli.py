@@ -119,8 +119,16 @@ def test_point_query_uses_the_boundary_rule() -> None:
 
 
 @pytest.mark.sim
-def test_model_reports_sizes() -> None:
+def test_model_reports_the_sheet_and_sizes() -> None:
     result = run_cli("model", "--grid", "1x1", "--json")
     assert result.returncode == 0, result.stderr
-    sizes = json.loads(result.stdout)
-    assert sizes["nu"] == 4 and sizes["nflex"] == 1 and sizes["nflexvert"] == 49
+    report = json.loads(result.stdout)
+    sheet = report["sheet"]
+    assert sheet["kind"] == "draped" and sheet["slack_ratio"] == 1.2
+    assert sheet["cloth_m"] == [0.6, 0.6]  # the paper's 0.6 m of cloth per 0.5 m module
+    n = sheet["cells_per_module"]
+    assert sheet["vertices"] == (n + 1) ** 2 == report["nflexvert"]
+    assert report["nu"] == 4 and report["nflex"] == 1
+    taut = json.loads(run_cli("model", "--grid", "1x1", "--fabric", "taut", "--json").stdout)
+    assert taut["sheet"]["kind"] == "taut" and taut["nflexvert"] == 49
+    assert taut["sheet"]["cloth_m"] == [0.7, 0.7]  # the span and a 0.1 m margin

@@ -135,7 +135,7 @@ def measure_fabric_shapes(
     layout: Layout, configs: Sequence[tuple[str, FloatArray]], progress: Progress
 ) -> list[ShapeSample]:
     """Hold each configuration on the bare fabric until it settles; sample its vertices."""
-    from mantagrid.platform.fabric import FabricPlatform
+    from mantagrid.platform.fabric import FabricPlatform, TautSheet
 
     samples = []
     fabric = FabricPlatform(layout)
@@ -143,8 +143,9 @@ def measure_fabric_shapes(
         rest = fabric.config.rest_height_m
         # the margin hangs as a curtain (its vertices fall ~9 cm, and inwards, under the
         # outer boundary): only the sheet between the actuators is fitted
-        ny, nx = fabric.built.grid.shape
-        margin = 1 if fabric.config.fabric.margin_m > 0 else 0
+        ny, nx = fabric.built.sheet.shape
+        sheet = fabric.config.fabric
+        margin = 1 if isinstance(sheet, TautSheet) and sheet.margin_m > 0 else 0
         rows, cols = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
         inner = (
             (rows >= margin) & (rows < ny - margin) & (cols >= margin) & (cols < nx - margin)

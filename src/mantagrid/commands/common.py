@@ -13,6 +13,17 @@ from mantagrid.errors import ConfigError
 GridOption = Annotated[str, typer.Option("--grid", help="modules as ROWSxCOLS, e.g. 2x2")]
 PitchOption = Annotated[float, typer.Option("--pitch", help="actuator spacing in metres")]
 JsonOption = Annotated[bool, typer.Option("--json", help="print JSON instead of a table")]
+FabricOption = Annotated[
+    str | None,
+    typer.Option(
+        "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
+    ),
+]
+
+
+def backend_options(config: Any = None, fabric: str | None = None) -> dict[str, Any]:
+    """The options a command passes to its backend (only those given)."""
+    return {k: v for k, v in (("config", config), ("fabric", fabric)) if v is not None}
 
 
 def print_json(payload: Any) -> None:

@@ -31,6 +31,12 @@ def register(app: typer.Typer) -> None:
                 "surface); rows of other backends are kept apart by their key",
             ),
         ] = "fabric",
+        fabric: Annotated[
+            str,
+            typer.Option(
+                "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
+            ),
+        ] = "draped",
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
@@ -49,6 +55,7 @@ def register(app: typer.Typer) -> None:
             show_progress=not no_progress,
             mode=mode,
             backend=backend,
+            fabric=fabric,
         )
 
 

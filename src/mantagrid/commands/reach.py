@@ -7,7 +7,14 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from mantagrid.commands.common import GridOption, JsonOption, parse_point, print_json
+from mantagrid.commands.common import (
+    FabricOption,
+    GridOption,
+    JsonOption,
+    backend_options,
+    parse_point,
+    print_json,
+)
 
 if TYPE_CHECKING:
     from mantagrid.layout import Layout
@@ -29,7 +36,10 @@ BackendOption = Annotated[
 ]
 ConfigOption = Annotated[
     Path | None,
-    typer.Option("--config", help="backend config file: the hardware YAML, or surface parameters"),
+    typer.Option(
+        "--config",
+        help="backend config file: the hardware YAML, surface parameters, or a fabric config",
+    ),
 ]
 
 
@@ -49,6 +59,7 @@ def _run(
     as_json: bool,
     backend: str,
     config: Path | None,
+    fabric: str | None,
     name: str,
     default_target: bool,
 ) -> None:
@@ -76,7 +87,7 @@ def _run(
         video=video,
         show_progress=not as_json,
     )
-    platform = create_platform(backend, layout, {"config": config})
+    platform = create_platform(backend, layout, backend_options(config, fabric))
     with platform:
         render = getattr(platform, "render", None) if video else None
         result, run_dir = run_reach_job(platform, options, render=render)
@@ -171,6 +182,7 @@ def register(app: typer.Typer) -> None:
         as_json: JsonOption = False,
         backend: BackendOption = "fabric",
         config: ConfigOption = None,
+        fabric: FabricOption = None,
     ) -> None:
         """Move one object to a target point: route, pass hop by hop, position control."""
         _run(
@@ -188,6 +200,7 @@ def register(app: typer.Typer) -> None:
             as_json=as_json,
             backend=backend,
             config=config,
+            fabric=fabric,
             name="reach",
             default_target=False,
         )
@@ -201,6 +214,7 @@ def register(app: typer.Typer) -> None:
         runs_dir: RunsOption = Path("runs"),
         video: VideoOption = False,
         as_json: JsonOption = False,
+        fabric: FabricOption = None,
     ) -> None:
         """The main job: a simulated reach task from M0's centre to a point in M3 (2x2).
 
@@ -222,6 +236,7 @@ def register(app: typer.Typer) -> None:
             as_json=as_json,
             backend="fabric",
             config=None,
+            fabric=fabric,
             name="demo",
             default_target=True,
         )

@@ -7,7 +7,13 @@ from typing import Annotated, Any
 
 import typer
 
-from mantagrid.commands.common import GridOption, JsonOption, print_json
+from mantagrid.commands.common import (
+    FabricOption,
+    GridOption,
+    JsonOption,
+    backend_options,
+    print_json,
+)
 
 
 def register(app: typer.Typer) -> None:
@@ -29,6 +35,7 @@ def register(app: typer.Typer) -> None:
             typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware"),
         ] = "fabric",
         config: Annotated[Path | None, typer.Option("--config")] = None,
+        fabric: FabricOption = None,
         as_json: JsonOption = False,
     ) -> None:
         """Plan conflict-free module paths and run every object's controllers in parallel."""
@@ -52,7 +59,7 @@ def register(app: typer.Typer) -> None:
             name=f"run-{len(object_tasks)}-objects",
             show_progress=not as_json,
         )
-        with create_platform(backend, layout, {"config": config}) as platform:
+        with create_platform(backend, layout, backend_options(config, fabric)) as platform:
             result, run_dir = run_multi_job(platform, options)
         report: list[dict[str, Any]] = [
             {

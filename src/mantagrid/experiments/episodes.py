@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -85,6 +86,7 @@ def simulate_reach_sequence(
     runs_dir: Path,
     name: str,
     backend: str = "fabric",
+    backend_options: Mapping[str, Any] | None = None,
     figure: bool = True,
 ) -> SimulatedRun:
     """One object from ``start`` to each of ``targets`` in turn on a fresh ``backend``."""
@@ -98,10 +100,11 @@ def simulate_reach_sequence(
         "targets": [list(t) for t in targets],
         "reach": config.to_dict(),
         "backend": backend,
+        "backend_options": dict(backend_options or {}),
     }
     with (
         RunFolder(root=runs_dir, name=name, config=run_config, seed=seed) as folder,
-        create_platform(backend, layout) as platform,
+        create_platform(backend, layout, backend_options) as platform,
     ):
         results = run_reach_sequence(
             platform,

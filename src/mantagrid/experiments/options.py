@@ -11,6 +11,7 @@ from mantagrid.configuration import ConfigModel
 from mantagrid.layout import parse_grid
 
 DEFAULT_BACKEND: Literal["fabric"] = "fabric"
+DEFAULT_FABRIC: Literal["draped"] = "draped"
 BACKENDS = ("fabric", "sim", "surface")
 """The backends experiments run on (``sim`` is the fabric's old name)."""
 
@@ -25,6 +26,9 @@ class ExperimentOptions(ConfigModel):
     show_progress: bool = True
     mode: Literal["timed", "closed-loop"] | None = Field(None, description="only this mode")
     backend: Literal["fabric", "surface"] = DEFAULT_BACKEND
+    fabric: Literal["draped", "taut"] = Field(
+        DEFAULT_FABRIC, description="the fabric backend's sheet: the paper's draped one or taut"
+    )
     extra: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("backend", mode="before")

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from mantagrid.experiments.options import DEFAULT_BACKEND, ExperimentOptions
+from mantagrid.experiments.options import DEFAULT_BACKEND, DEFAULT_FABRIC, ExperimentOptions
 from mantagrid.experiments.trials import Trial
 
 
@@ -62,4 +62,6 @@ def experiment_command(name: str, options: ExperimentOptions) -> str:
         parts.append(f"--mode {options.mode}")
     if options.backend != DEFAULT_BACKEND:
         parts.append(f"--backend {options.backend}")
+    elif options.fabric != DEFAULT_FABRIC:
+        parts.append(f"--fabric {options.fabric}")
     return " ".join(parts)

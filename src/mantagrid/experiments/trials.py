@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from mantagrid.experiments.options import DEFAULT_BACKEND
+from mantagrid.experiments.options import DEFAULT_BACKEND, DEFAULT_FABRIC
+from mantagrid.layout import Layout
+from mantagrid.platform.base import Platform
 
 
 @dataclass(frozen=True)
@@ -22,16 +25,55 @@ class Trial:
     stored row made under another definition is stale and the trial runs again."""
 
 
-def on_backend(trials: list[Trial], backend: str) -> list[Trial]:
-    """The trials to run on ``backend``: on the default (fabric) backend they are unchanged;
-    on another the key gets the backend's name in front and the params a ``backend``."""
-    if backend in (DEFAULT_BACKEND, "sim"):  # "sim": rows made before the rename
-        return trials
+def platform_fingerprint(backend: str, fabric: str = DEFAULT_FABRIC) -> str:
+    """A hash of the physics a trial runs on (the backend's default config), so that rows
+    made on other physics — another sheet, other defaults — are stale and run again."""
+    if backend in (DEFAULT_BACKEND, "sim"):
+        from mantagrid.platform.fabric.config import FabricPlatformConfig
+
+        text = FabricPlatformConfig.for_sheet(fabric).model_dump_json()
+    elif backend == "surface":
+        from mantagrid.platform.surface.config import SurfaceConfig
+        from mantagrid.surface.params import default_params
+
+        text = SurfaceConfig().model_dump_json() + default_params().model_dump_json()
+    else:
+        text = backend
+    return hashlib.sha1(text.encode()).hexdigest()[:10]
+
+
+def _joined(*parts: str) -> str:
+    return "+".join(p for p in parts if p)
+
+
+def on_backend(trials: list[Trial], backend: str, fabric: str = DEFAULT_FABRIC) -> list[Trial]:
+    """The trials to run on ``backend`` (with the ``fabric`` sheet): the key gets the
+    backend's name in front (and ``taut-`` for the old sheet), the params a ``backend``
+    (and a ``fabric``), the definition the physics' fingerprint."""
+    prefix, extra = "", {}
+    if backend not in (DEFAULT_BACKEND, "sim"):
+        prefix, extra = f"{backend}-", {"backend": backend}
+    elif fabric != DEFAULT_FABRIC:
+        prefix, extra = f"{fabric}-", {"fabric": fabric}
+    physics = platform_fingerprint(backend, fabric)
     return [
-        Trial(f"{backend}-{t.key}", {**t.params, "backend": backend}, t.seed, t.definition)
+        Trial(f"{prefix}{t.key}", {**t.params, **extra}, t.seed, _joined(t.definition, physics))
         for t in trials
     ]
 
 
 def trial_backend(trial: Trial) -> str:
     return str(trial.params.get("backend", DEFAULT_BACKEND))
+
+
+def trial_backend_options(trial: Trial) -> dict[str, Any]:
+    """What the trial's backend is built with (the sheet, for the fabric)."""
+    fabric = trial.params.get("fabric")
+    return {} if fabric is None else {"fabric": fabric}
+
+
+def trial_platform(trial: Trial, layout: Layout) -> Platform:
+    """The platform a trial runs on."""
+    from mantagrid.platform.registry import create_platform
+
+    return create_platform(trial_backend(trial), layout, trial_backend_options(trial))

@@ -80,23 +80,30 @@ def create_platform(
     return _factory(name)(layout, options or {})
 
 
-def _no_options(name: str, options: Mapping[str, Any]) -> None:
-    unknown = sorted(key for key, value in options.items() if value is not None)
+def _only(name: str, options: Mapping[str, Any], allowed: tuple[str, ...] = ()) -> None:
+    unknown = sorted(k for k, v in options.items() if k not in allowed and v is not None)
     if unknown:
-        raise ConfigError(f"the {name} backend takes no option {', '.join(unknown)}")
+        takes = f"only {', '.join(allowed)}" if allowed else "no option"
+        raise ConfigError(f"the {name} backend takes {takes}, not {', '.join(unknown)}")
 
 
 def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    _no_options("fabric", options)
-    from mantagrid.platform.fabric import FabricPlatform
+    """``fabric``: ``draped`` (default) or ``taut``; ``config``: a YAML of
+    :class:`~mantagrid.platform.fabric.FabricPlatformConfig` (for instance what
+    ``mantagrid fabric calibrate`` writes). Not both."""
+    _only("fabric", options, ("fabric", "config"))
+    from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig, load_config
 
-    return FabricPlatform(layout)
+    sheet, path = options.get("fabric"), options.get("config")
+    if sheet is not None and path is not None:
+        raise ConfigError("give the fabric backend --fabric or --config, not both")
+    if path is not None:
+        return FabricPlatform(layout, load_config(path))
+    return FabricPlatform(layout, FabricPlatformConfig.for_sheet(sheet or "draped"))
 
 
 def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    unknown = sorted(k for k, v in options.items() if k != "config" and v is not None)
-    if unknown:
-        raise ConfigError(f"the surface backend takes no option {', '.join(unknown)}")
+    _only("surface", options, ("config",))
     from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 
     path = options.get("config")
@@ -104,16 +111,14 @@ def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
 
 
 def _mock(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    _no_options("mock", options)
+    _only("mock", options)
     from mantagrid.platform.mock import MockPlatform
 
     return MockPlatform(layout)
 
 
 def _hardware(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    unknown = sorted(k for k, v in options.items() if k != "config" and v is not None)
-    if unknown:
-        raise ConfigError(f"the hardware backend takes no option {', '.join(unknown)}")
+    _only("hardware", options, ("config",))
     path = options.get("config")
     if path is None:
         raise ConfigError(

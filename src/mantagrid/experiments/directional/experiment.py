@@ -12,7 +12,12 @@ from mantagrid.experiments.options import ExperimentOptions
 from mantagrid.experiments.protocol import ExperimentReport, ReportContext, experiment_command
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.tables import mean, write_table
-from mantagrid.experiments.trials import Trial, on_backend, trial_backend
+from mantagrid.experiments.trials import (
+    Trial,
+    on_backend,
+    trial_backend,
+    trial_backend_options,
+)
 from mantagrid.layout import Layout
 from mantagrid.runtime.reach import ReachConfig
 
@@ -55,6 +60,7 @@ class Directional:
                 for d in DIRECTIONS
             ],
             options.backend,
+            options.fabric,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -71,6 +77,7 @@ class Directional:
             runs_dir=runs_dir,
             name=f"{self.name}-{trial.key}",
             backend=trial_backend(trial),
+            backend_options=trial_backend_options(trial),
         )
         a4 = layout.actuator_xy(4)
         distances = [math.hypot(c.x - a4[0], c.y - a4[1]) for c in run.crossings]

@@ -76,7 +76,7 @@ class Interference:
                                 definition(scenario, STRATEGY_CHOICES[label]),
                             )
                         )
-        return on_backend(out, options.backend)
+        return on_backend(out, options.backend, options.fabric)
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         return run_trial(trial, runs_dir)

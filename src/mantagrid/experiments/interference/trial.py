@@ -29,7 +29,7 @@ from mantagrid.experiments.interference.scenarios import (
     Scenario,
     StrategyChoice,
 )
-from mantagrid.experiments.trials import Trial, trial_backend
+from mantagrid.experiments.trials import Trial, trial_platform
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec, resolve_object, with_name
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
@@ -160,8 +160,6 @@ def _run_config(
 
 def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
     """Simulate one scenario with one strategy; return the passive objects' metrics."""
-    from mantagrid.platform.registry import create_platform
-
     scenario = SCENARIOS[trial.params["scenario"]]
     choice = STRATEGY_CHOICES[trial.params["strategy"]]
     strategy = choice.build()
@@ -177,7 +175,7 @@ def run_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
     ]
     placed = [PlacedObject(s, *xy) for s, xy in zip([*actives, *passives], starts, strict=True)]
     run_config = _run_config(scenario, choice, strategy, passive_spec)
-    platform = create_platform(trial_backend(trial), layout)
+    platform = trial_platform(trial, layout)
     with (
         RunFolder(
             root=runs_dir, name=f"{NAME}-{trial.key}", config=run_config, seed=trial.seed

@@ -10,9 +10,12 @@ from mantagrid.experiments.options import ExperimentOptions
 from mantagrid.experiments.protocol import ExperimentReport, ReportContext, experiment_command
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.tables import write_table
-from mantagrid.experiments.trials import Trial, on_backend, trial_backend
+from mantagrid.experiments.trials import (
+    Trial,
+    on_backend,
+    trial_platform,
+)
 from mantagrid.layout import Layout
-from mantagrid.platform.registry import create_platform
 from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
 from mantagrid.runtime.reach import ReachConfig
 
@@ -80,6 +83,7 @@ class MultiObject:
                 for seed in range(1 if options.quick else SEEDS.get(case, 1))
             ],
             options.backend,
+            options.fabric,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -92,7 +96,7 @@ class MultiObject:
             name=f"{self.name}-{trial.key}",
             show_progress=False,
         )
-        with create_platform(trial_backend(trial), Layout.from_grid(grid)) as platform:
+        with trial_platform(trial, Layout.from_grid(grid)) as platform:
             result, run_dir = run_multi_job(platform, options)
         return {
             **trial.params,

@@ -14,7 +14,12 @@ from mantagrid.experiments.passing.metrics import positional_deviation
 from mantagrid.experiments.protocol import ExperimentReport, ReportContext, experiment_command
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.tables import mean, write_table
-from mantagrid.experiments.trials import Trial, on_backend, trial_backend
+from mantagrid.experiments.trials import (
+    Trial,
+    on_backend,
+    trial_backend,
+    trial_backend_options,
+)
 from mantagrid.layout import Layout
 from mantagrid.runtime.reach import ReachConfig
 
@@ -44,6 +49,7 @@ class Passing:
                 for k in range(n)
             ],
             options.backend,
+            options.fabric,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -60,6 +66,7 @@ class Passing:
             runs_dir=runs_dir,
             name=f"{self.name}-{trial.key}",
             backend=trial_backend(trial),
+            backend_options=trial_backend_options(trial),
         )
         # split the track at the end of the first leg
         legs: list[list[list[float]]] = [[], []]

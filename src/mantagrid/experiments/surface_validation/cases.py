@@ -7,7 +7,7 @@ from typing import Any
 
 from mantagrid.experiments.interference.scenarios import SCENARIOS, STRATEGY_CHOICES, definition
 from mantagrid.experiments.options import ExperimentOptions
-from mantagrid.experiments.trials import Trial
+from mantagrid.experiments.trials import Trial, platform_fingerprint
 
 NAME = "surface-validation"
 GRID = "2x2"
@@ -56,12 +56,15 @@ def cases(options: ExperimentOptions) -> list[tuple[str, dict[str, Any]]]:
 
 
 def validation_trials(options: ExperimentOptions) -> list[Trial]:
+    """Every case on both backends (the fabric's default sheet); a row made on other
+    physics (another sheet, other defaults) runs again."""
+    physics = {backend: platform_fingerprint(backend) for backend in BACKENDS}
     return [
         Trial(
             f"{backend}-{case}",
             {**params, "case": case, "backend": backend},
             0,
-            _definition(params),
+            "+".join(p for p in (_definition(params), physics[backend]) if p),
         )
         for case, params in cases(options)
         for backend in BACKENDS

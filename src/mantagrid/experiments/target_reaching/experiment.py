@@ -11,7 +11,12 @@ from mantagrid.experiments.protocol import ExperimentReport, ReportContext, expe
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.tables import mean, write_table
 from mantagrid.experiments.target_reaching.figure import target_reaching_figure
-from mantagrid.experiments.trials import Trial, on_backend, trial_backend
+from mantagrid.experiments.trials import (
+    Trial,
+    on_backend,
+    trial_backend,
+    trial_backend_options,
+)
 from mantagrid.layout import Layout
 from mantagrid.runtime.reach import ReachConfig
 
@@ -94,7 +99,7 @@ class TargetReaching:
             for mode in modes
             for obj in objects
         ]
-        return on_backend(out, options.backend)
+        return on_backend(out, options.backend, options.fabric)
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         grid, mode, obj = trial.params["grid"], trial.params["mode"], trial.params["object"]
@@ -109,6 +114,7 @@ class TargetReaching:
             runs_dir=runs_dir,
             name=f"{self.name}-{trial.key}",
             backend=trial_backend(trial),
+            backend_options=trial_backend_options(trial),
         )
         return {
             **trial.params,

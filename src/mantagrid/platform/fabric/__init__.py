@@ -10,24 +10,29 @@ from mantagrid.errors import require_extra
 
 require_extra("mujoco", "sim")
 
-from mantagrid.platform.fabric.builder import (  # noqa: E402
-    BuiltModel,
-    FabricGrid,
-    build_model,
-    build_spec,
-    fabric_grid,
+from mantagrid.platform.fabric.builder import BuiltModel, build_model, build_spec  # noqa: E402
+from mantagrid.platform.fabric.config import (  # noqa: E402
+    SHEETS,
+    ActuatorConfig,
+    DrapedSheet,
+    FabricPlatformConfig,
+    TautSheet,
+    load_config,
 )
-from mantagrid.platform.fabric.config import ActuatorConfig, FabricConfig, FabricPlatformConfig  # noqa: E402
 from mantagrid.platform.fabric.platform import FabricPlatform  # noqa: E402
+from mantagrid.platform.fabric.sheet import SheetMesh, sheet_summary  # noqa: E402
 
 __all__ = [
+    "SHEETS",
     "ActuatorConfig",
     "BuiltModel",
-    "FabricConfig",
-    "FabricGrid",
+    "DrapedSheet",
     "FabricPlatform",
     "FabricPlatformConfig",
+    "SheetMesh",
+    "TautSheet",
     "build_model",
     "build_spec",
-    "fabric_grid",
+    "load_config",
+    "sheet_summary",
 ]

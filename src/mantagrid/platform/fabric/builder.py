@@ -5,10 +5,11 @@ Building is kept apart from stepping (dm_control / MjSpec style). The model hold
 - one actuator body per actuator at ``(x_i, y_i, rest_height)`` on a vertical slide joint
   limited to the stroke, driven by a position actuator (``ctrlrange`` = stroke) behind a
   first-order command filter;
-- one fabric sheet (``flexcomp``, 2-D triangles, elastic membrane) on a grid that has a vertex
-  on every actuator; those vertices are re-pointed to the actuator bodies, so the sheet is
-  held exactly at the actuator tops (``flexcomp pin`` could only pin to the sheet's own
-  parent body) and the free vertices hang between them and over the margin;
+- one fabric sheet (``flexcomp``, 2-D triangles, elastic membrane; :mod:`.sheet`: the
+  paper's draped cloth, built on its drape so that it starts at rest, or the first, taut
+  sheet) with a vertex on every actuator; those vertices are re-pointed to the actuator
+  bodies, so the sheet is held exactly at the actuator tops (``flexcomp pin`` could only
+  pin to the sheet's own parent body) and the free vertices hang between them;
 - each object a free body with the catalogue's shape, mass and friction (condim 6, so rolling
   and torsional friction let objects come to rest);
 - a floor far below (only objects collide with it) and an overview camera.
@@ -17,7 +18,7 @@ Building is kept apart from stepping (dm_control / MjSpec style). The model hold
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -26,7 +27,8 @@ import numpy as np
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec
 from mantagrid.platform.base import FloatArray
-from mantagrid.platform.fabric.config import FabricPlatformConfig
+from mantagrid.platform.fabric.config import DrapedSheet, FabricPlatformConfig, TautSheet
+from mantagrid.platform.fabric.sheet import SheetMesh, sheet_mesh
 
 FABRIC_NAME = "fabric"
 
@@ -45,48 +47,6 @@ def object_body_name(name: str) -> str:
 
 
 @dataclass(frozen=True)
-class FabricGrid:
-    """The rest geometry of the fabric mesh: vertex coordinates along x and y."""
-
-    xs: FloatArray
-    ys: FloatArray
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return (len(self.ys), len(self.xs))
-
-    @property
-    def n_vertices(self) -> int:
-        return len(self.xs) * len(self.ys)
-
-    def vertex_index(self, ix: int, iy: int) -> int:
-        return iy * len(self.xs) + ix
-
-    def nearest_vertex(self, x: float, y: float) -> int:
-        ix = int(np.argmin(np.abs(self.xs - x)))
-        iy = int(np.argmin(np.abs(self.ys - y)))
-        return self.vertex_index(ix, iy)
-
-    @property
-    def extent(self) -> tuple[float, float, float, float]:
-        """(x_min, x_max, y_min, y_max) of the sheet at rest."""
-        return (float(self.xs[0]), float(self.xs[-1]), float(self.ys[0]), float(self.ys[-1]))
-
-
-def fabric_grid(layout: Layout, cells_per_module: int, margin_m: float) -> FabricGrid:
-    """Vertex lines: ``cells_per_module`` cells per module pitch, plus one margin line."""
-
-    def axis(n_modules: int) -> FloatArray:
-        half = n_modules * layout.pitch_m / 2
-        inner = np.linspace(-half, half, n_modules * cells_per_module + 1)
-        if margin_m <= 0.0:
-            return inner
-        return np.concatenate([[-half - margin_m], inner, [half + margin_m]])
-
-    return FabricGrid(xs=axis(layout.cols), ys=axis(layout.rows))
-
-
-@dataclass(frozen=True)
 class BuiltModel:
     """A compiled model and the indices the simulator needs."""
 
@@ -94,7 +54,7 @@ class BuiltModel:
     layout: Layout
     config: FabricPlatformConfig
     objects: tuple[ObjectSpec, ...]
-    grid: FabricGrid
+    sheet: SheetMesh
     actuator_qpos: np.ndarray  # qpos address of each actuator's slide joint
     actuator_dof: np.ndarray
     actuator_ctrl: np.ndarray  # index in data.ctrl for each actuator
@@ -118,25 +78,26 @@ class BuiltModel:
         }
 
 
-def _fabric_xml(layout: Layout, config: FabricPlatformConfig, grid: FabricGrid) -> str:
+def _elasticity(sheet: DrapedSheet | TautSheet) -> str:
+    elastic2d = sheet.elastic2d if isinstance(sheet, DrapedSheet) else "stretch"
+    return (
+        f'<elasticity young="{sheet.young_pa:g}" poisson="{sheet.poisson:g}" '
+        f'thickness="{sheet.thickness_m:g}" damping="{sheet.damping:g}" elastic2d="{elastic2d}"/>'
+    )
+
+
+def _fabric_xml(layout: Layout, config: FabricPlatformConfig, mesh: SheetMesh) -> str:
     fab = config.fabric
-    nx, ny = len(grid.xs), len(grid.ys)
-    points = " ".join(f"{x:.6f} {y:.6f} 0" for y in grid.ys for x in grid.xs)
-    elements = []
-    for iy in range(ny - 1):
-        for ix in range(nx - 1):
-            a = iy * nx + ix
-            b, c, d = a + 1, a + nx, a + nx + 1
-            # alternate the diagonal so the mesh has no preferred shear direction
-            if (ix + iy) % 2 == 0:
-                elements += [a, b, d, a, d, c]
-            else:
-                elements += [a, b, c, b, d, c]
-    area = float((grid.xs[-1] - grid.xs[0]) * (grid.ys[-1] - grid.ys[0]))
-    mass = fab.areal_density_kg_m2 * area
+    points = " ".join(f"{x:.7f} {y:.7f} {z:.7f}" for x, y, z in mesh.points)
+    if mesh.kind == "taut":  # as it always was (its results were made with these digits)
+        points = " ".join(f"{x:.6f} {y:.6f} 0" for x, y, _ in mesh.points)
+    elements = " ".join(str(int(i)) for i in mesh.triangles.ravel())
+    width, height = mesh.cloth_size_m
+    mass = fab.areal_density_kg_m2 * width * height
     solref = f"{fab.contact_solref_timeconst_s:g} 1"
     friction = " ".join(f"{v:g}" for v in fab.friction)
-    extent = max(layout.width_m, layout.height_m) + 2 * fab.margin_m
+    margin = fab.margin_m if isinstance(fab, TautSheet) else 0.0
+    extent = max(layout.width_m, layout.height_m) + 2 * margin
     cam_dist = 0.95 * extent + 0.35
     rest = config.rest_height_m
     return f"""
@@ -162,13 +123,11 @@ def _fabric_xml(layout: Layout, config: FabricPlatformConfig, grid: FabricGrid) 
             xyaxes="1 0 0 0 0.7071 0.7071"/>
     <camera name="top" pos="0 0 {rest + 1.2 * extent + 0.4:.3f}" xyaxes="1 0 0 0 1 0"/>
     <flexcomp name="{FABRIC_NAME}" type="direct" dim="2" pos="0 0 {rest:g}"
-              point="{points}" element="{" ".join(map(str, elements))}"
+              point="{points}" element="{elements}"
               radius="{fab.radius_m:g}" mass="{mass:.6f}" rgba=".2 .45 .75 1">
       <contact selfcollide="none" condim="3" solref="{solref}" friction="{friction}"
                contype="{_FABRIC_BITS}" conaffinity="{_FABRIC_BITS}"/>
-      <elasticity young="{fab.young_pa:g}" poisson="{fab.poisson:g}"
-                  thickness="{fab.thickness_m:g}" damping="{fab.damping:g}"
-                  elastic2d="stretch"/>
+      {_elasticity(fab)}
     </flexcomp>
   </worldbody>
 </mujoco>
@@ -246,18 +205,31 @@ def add_object(spec: mujoco.MjSpec, obj: ObjectSpec, index: int) -> mujoco.MjsGe
     )
 
 
+def _set_vertex_masses(spec: mujoco.MjSpec, masses: FloatArray) -> None:
+    """flexcomp gives every vertex body the same mass: give each its share of the cloth."""
+    for name, mass in zip(list(spec.flexes[0].vertbody), masses, strict=True):
+        body = spec.body(name)
+        body.mass = float(mass)
+        body.inertia = [float(mass) * 1e-6] * 3
+        body.explicitinertial = True
+
+
 def build_spec(
-    layout: Layout, config: FabricPlatformConfig, objects: Sequence[ObjectSpec] = ()
-) -> tuple[mujoco.MjSpec, FabricGrid]:
-    """The model as an editable MjSpec (not compiled)."""
-    grid = fabric_grid(layout, config.fabric.cells_per_module, config.fabric.margin_m)
-    spec = mujoco.MjSpec.from_string(_fabric_xml(layout, config, grid))
+    layout: Layout,
+    config: FabricPlatformConfig,
+    objects: Sequence[ObjectSpec] = (),
+    progress: Callable[[str], None] | None = None,
+) -> tuple[mujoco.MjSpec, SheetMesh]:
+    """The model as an editable MjSpec (not compiled), and its sheet."""
+    mesh = sheet_mesh(layout, config.fabric, progress)
+    spec = mujoco.MjSpec.from_string(_fabric_xml(layout, config, mesh))
+    if mesh.masses is not None:
+        _set_vertex_masses(spec, mesh.masses)
     _add_actuators(spec, layout, config)
     flex = spec.flexes[0]
     vertbody = list(flex.vertbody)
     replaced = []
-    for a in range(layout.n_actuators):
-        vertex = grid.nearest_vertex(*layout.actuator_xy(a))
+    for a, vertex in enumerate(mesh.actuator_vertices):
         replaced.append(vertbody[vertex])
         vertbody[vertex] = actuator_body_name(a)
     flex.vertbody = vertbody
@@ -267,7 +239,19 @@ def build_spec(
         spec.delete(spec.body(name))
     for index, obj in enumerate(objects):
         add_object(spec, obj, index)
-    return spec, grid
+    return spec, mesh
+
+
+def _add_vertex_drag(model: mujoco.MjModel, mesh: SheetMesh, drag_per_s: float) -> None:
+    """A drag -gamma m v on every free sheet vertex, as joint damping on the compiled model
+    (MJCF rejects damping on flex vertex joints; MuJoCo's flex damping acts on stretching
+    only and does not stop a slack sheet from swinging)."""
+    held = set(int(v) for v in mesh.actuator_vertices)
+    for vertex, body in enumerate(model.flex_vertbodyid):
+        if vertex in held:
+            continue
+        start, count = model.body_dofadr[body], model.body_dofnum[body]
+        model.dof_damping[start : start + count] = drag_per_s * model.body_mass[body]
 
 
 def build_model(
@@ -275,8 +259,10 @@ def build_model(
 ) -> BuiltModel:
     """Compile the platform model and collect the indices the simulator needs."""
     config = config or FabricPlatformConfig()
-    spec, grid = build_spec(layout, config, objects)
+    spec, mesh = build_spec(layout, config, objects)
     model = spec.compile()
+    if isinstance(config.fabric, DrapedSheet) and config.fabric.vertex_drag_per_s > 0:
+        _add_vertex_drag(model, mesh, config.fabric.vertex_drag_per_s)
     actuator_qpos, actuator_dof, actuator_ctrl = [], [], []
     for a in range(layout.n_actuators):
         joint = model.joint(f"{actuator_body_name(a)}_slide")
@@ -294,7 +280,7 @@ def build_model(
         layout=layout,
         config=config,
         objects=tuple(objects),
-        grid=grid,
+        sheet=mesh,
         actuator_qpos=np.array(actuator_qpos, dtype=int),
         actuator_dof=np.array(actuator_dof, dtype=int),
         actuator_ctrl=np.array(actuator_ctrl, dtype=int),

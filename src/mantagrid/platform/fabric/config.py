@@ -2,20 +2,44 @@
 
 from __future__ import annotations
 
-from pydantic import Field
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Literal
 
-from mantagrid.configuration import ConfigModel
+from pydantic import Field, model_validator
+
+from mantagrid.configuration import ConfigModel, read_yaml, validate
+from mantagrid.errors import ConfigError
 from mantagrid.platform.tracking import TrackerConfig
 
+FRICTION_DESCRIPTION = (
+    "sliding, torsional, rolling friction of the sheet; MuJoCo takes the larger of two "
+    "touching surfaces' values, so a low sheet value lets each object's own friction "
+    "(the catalogue's) govern its contact"
+)
 
-class FabricConfig(ConfigModel):
-    """The fabric sheet: mesh resolution, elasticity, damping, contact.
 
-    The defaults were measured on MuJoCo 4.0.0 (see docs/architecture.md, "Fabric model"):
-    they keep every catalogue object on the sheet (no tunnelling), let objects settle on a
-    level surface, and run a 2x2 platform faster than real time on one core.
+class SheetContact(ConfigModel):
+    """How the sheet touches objects (both sheets)."""
+
+    radius_m: float = Field(0.01, gt=0.0, le=0.05, description="contact radius of the sheet")
+    contact_solref_timeconst_s: float = Field(
+        0.004, gt=0.0, le=0.1, description="contact softness: smaller is stiffer"
+    )
+    friction: tuple[float, float, float] = Field(
+        (0.1, 0.001, 0.0001), description=FRICTION_DESCRIPTION
+    )
+
+
+class TautSheet(SheetContact):
+    """The first sheet (``--fabric taut``): the actuator span plus a margin, flat and taut
+    at rest; all its sag is elastic stretch. Kept to compare with the paper's draped sheet.
+
+    Measured on MuJoCo 4.0.0 (docs/architecture.md, "The taut sheet"): no tunnelling,
+    objects settle on a level surface, a 2x2 platform runs faster than real time.
     """
 
+    kind: Literal["taut"] = "taut"
     cells_per_module: int = Field(
         4, ge=1, le=20, description="mesh cells along one module side (vertices = cells + 1)"
     )
@@ -27,20 +51,48 @@ class FabricConfig(ConfigModel):
     poisson: float = Field(0.3, ge=0.0, lt=0.5)
     thickness_m: float = Field(1e-3, gt=0.0, le=0.01)
     damping: float = Field(0.01, ge=0.0, le=1.0, description="elastic damping of the membrane")
-    radius_m: float = Field(
-        0.01, gt=0.0, le=0.05, description="contact radius (thickness) of the sheet"
+
+
+class DrapedSheet(SheetContact):
+    """The paper's sheet: ``slack_ratio`` of cloth per actuator pitch (0.6 m per 0.5 m
+    module), attached at every actuator top and hanging between them.
+
+    The sheet's rest shape is the drape of an inextensible cloth (:mod:`mantagrid.cloth`,
+    computed at ``drape_cells_per_module`` and cached); the simulated flex (at
+    ``cells_per_module``) is built on that shape, so it is at rest there.
+    """
+
+    kind: Literal["draped"] = "draped"
+    slack_ratio: float = Field(
+        1.2, ge=1.0, le=1.5, description="cloth length per actuator pitch (paper: 0.6 / 0.5)"
     )
-    contact_solref_timeconst_s: float = Field(
-        0.004, gt=0.0, le=0.1, description="contact softness: smaller is stiffer"
+    cells_per_module: int = Field(8, ge=2, le=32, description="simulated mesh cells per module")
+    drape_cells_per_module: int = Field(
+        16, ge=2, le=64, description="resolution the rest shape is computed at"
     )
-    friction: tuple[float, float, float] = Field(
-        (0.1, 0.001, 0.0001),
-        description=(
-            "sliding, torsional, rolling friction of the sheet; MuJoCo takes the larger of two "
-            "touching surfaces' values, so a low sheet value lets each object's own friction "
-            "(the catalogue's) govern its contact"
-        ),
+    areal_density_kg_m2: float = Field(
+        0.15, ge=0.05, le=0.5, description="polyester fabric: 0.10 to 0.25 kg/m^2"
     )
+    young_pa: float = Field(5e5, gt=0.0, description="Young's modulus of the membrane model")
+    poisson: float = Field(0.3, ge=0.0, lt=0.5)
+    thickness_m: float = Field(1e-3, gt=0.0, le=0.01)
+    damping: float = Field(0.0, ge=0.0, le=1.0, description="elastic damping of the membrane")
+    elastic2d: Literal["stretch", "both"] = Field(
+        "stretch", description="stretch only, or stretch and bending"
+    )
+    vertex_drag_per_s: float = Field(
+        0.0, ge=0.0, le=50.0, description="drag on the sheet's vertices (-gamma m v): air, seams"
+    )
+
+    @model_validator(mode="after")
+    def _drape_at_least_as_fine(self) -> DrapedSheet:
+        if self.drape_cells_per_module < self.cells_per_module:
+            raise ValueError("drape_cells_per_module must not be coarser than cells_per_module")
+        return self
+
+
+SheetConfig = Annotated[DrapedSheet | TautSheet, Field(discriminator="kind")]
+SHEETS = ("draped", "taut")
 
 
 class ActuatorConfig(ConfigModel):
@@ -63,7 +115,7 @@ class FabricPlatformConfig(ConfigModel):
     control_period_s: float = Field(0.1, gt=0.0, le=10.0, description="one apply() (10 Hz)")
     rest_height_m: float = Field(0.7, gt=0.2, le=3.0)
     stroke_m: float = Field(0.2, gt=0.0, le=1.0, description="actuators move ±stroke")
-    fabric: FabricConfig = FabricConfig()
+    fabric: SheetConfig = Field(DrapedSheet(), description="the sheet: draped or taut")
     actuator: ActuatorConfig = ActuatorConfig()
     tracker: TrackerConfig = TrackerConfig()
     solver_iterations: int = Field(50, ge=1, le=1000)
@@ -76,5 +128,27 @@ class FabricPlatformConfig(ConfigModel):
     )
     drop_height_m: float = Field(0.003, ge=0.0, le=0.2, description="gap when placing objects")
     lost_below_rest_m: float = Field(
-        0.45, gt=0.0, description="an object this far below rest height has fallen off"
+        0.6, gt=0.0, description="an object this far below rest height has fallen off"
     )
+
+    @classmethod
+    def taut(cls) -> FabricPlatformConfig:
+        """The first, taut sheet with the settings its results were made with."""
+        return cls(fabric=TautSheet(), lost_below_rest_m=0.45)
+
+    @classmethod
+    def for_sheet(cls, sheet: str) -> FabricPlatformConfig:
+        """The default config of the sheet called ``sheet`` (``draped`` or ``taut``)."""
+        if sheet == "taut":
+            return cls.taut()
+        if sheet == "draped":
+            return cls()
+        raise ConfigError(f"unknown fabric {sheet!r}; use {' or '.join(SHEETS)}")
+
+
+def load_config(path: str | Path) -> FabricPlatformConfig:
+    """A fabric backend config from YAML (any subset of the keys; errors name the key)."""
+    data = read_yaml(path, "fabric config")
+    if isinstance(data, Mapping) and "config" in data and "provenance" in data:
+        data = data["config"]  # a calibration file: the config and how it was made
+    return validate(FabricPlatformConfig, data if data is not None else {}, str(path))

@@ -24,6 +24,7 @@ from mantagrid.layout import Layout
 from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, Scene
 from mantagrid.platform.fabric.builder import BuiltModel, build_model
 from mantagrid.platform.fabric.config import FabricPlatformConfig
+from mantagrid.platform.fabric.sheet import sheet_summary
 from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
 
 
@@ -52,6 +53,7 @@ class FabricPlatform(MujocoPlatform):
     def describe(self) -> dict[str, Any]:
         info = super().describe()
         info["fabric"] = self.config.model_dump()
+        info["sheet"] = sheet_summary(self.built.sheet)
         info["model_sizes"] = self.built.sizes
         info["mujoco_version"] = mujoco.__version__
         return info
@@ -71,7 +73,9 @@ class FabricPlatform(MujocoPlatform):
         self._settle_fabric()
         # place the objects on the sagging sheet, then let them seat
         for index, obj in enumerate(scene.objects):
-            z = self.surface_height(obj.x, obj.y)
+            z = built.sheet.rest_height_under(
+                data.flexvert_xpos, obj.x, obj.y, obj.spec.footprint_radius_m
+            )
             z += obj.spec.half_height_m + self.config.drop_height_m + self.config.fabric.radius_m
             adr = built.object_qpos[index]
             data.qpos[adr : adr + 3] = (obj.x, obj.y, z)
@@ -93,23 +97,12 @@ class FabricPlatform(MujocoPlatform):
         return np.array(self.data.qpos[self.built.actuator_qpos], dtype=float)
 
     def fabric_vertices(self) -> FloatArray:
-        """Current fabric vertex positions, (n_vertices, 3), rest-grid row-major order."""
+        """Current fabric vertex positions, (n_vertices, 3), material-grid row-major order."""
         return np.array(self.data.flexvert_xpos, dtype=float)
 
     def surface_height(self, x: float, y: float) -> float:
-        """Height of the fabric's mid-surface at (x, y): bilinear over the rest-grid cell."""
-        grid = self.built.grid
-        z = self.data.flexvert_xpos[:, 2].reshape(grid.shape)
-        ix = int(np.clip(np.searchsorted(grid.xs, x) - 1, 0, len(grid.xs) - 2))
-        iy = int(np.clip(np.searchsorted(grid.ys, y) - 1, 0, len(grid.ys) - 2))
-        tx = float(np.clip((x - grid.xs[ix]) / (grid.xs[ix + 1] - grid.xs[ix]), 0.0, 1.0))
-        ty = float(np.clip((y - grid.ys[iy]) / (grid.ys[iy + 1] - grid.ys[iy]), 0.0, 1.0))
-        return float(
-            (1 - tx) * (1 - ty) * z[iy, ix]
-            + tx * (1 - ty) * z[iy, ix + 1]
-            + (1 - tx) * ty * z[iy + 1, ix]
-            + tx * ty * z[iy + 1, ix + 1]
-        )
+        """Height (world z) of the fabric's mid-surface at (x, y); NaN off the sheet."""
+        return self.built.sheet.height_at(self.data.flexvert_xpos, x, y)
 
     # ------------------------------------------------------------------ internals
     def _advance(self, n: int) -> None:
@@ -149,7 +142,7 @@ class FabricPlatform(MujocoPlatform):
 
     def _scan_objects(self, scene: Scene, events: list[Event], time_s: float) -> None:
         """Detect objects that left the workspace or the sheet, or went under it."""
-        x0, x1, y0, y1 = self.built.grid.extent
+        x0, x1, y0, y1 = self.built.sheet.extent
         floor_z = self.config.rest_height_m - self.config.lost_below_rest_m
         for spec, body in zip(self.built.objects, self.built.object_body, strict=True):
             name, pos = spec.name, self.data.xpos[body]
@@ -161,5 +154,5 @@ class FabricPlatform(MujocoPlatform):
             if not self.layout.contains(x, y):
                 self._report(events, name, "object_outside_workspace", time_s, pos)
             surface = self.surface_height(x, y)
-            if z < surface - 0.5 * spec.half_height_m:
+            if np.isfinite(surface) and z < surface - 0.5 * spec.half_height_m:
                 self._report(events, name, "object_below_fabric", time_s, pos)
