@@ -8,9 +8,12 @@ prints physics steps per second and the real-time factor (RTF = simulated s / wa
   event scan, observation),
 
 from the same starting state with the same commands (a slow tilt back and forth), and the
-ratio of the two (the Platform's overhead). Usage::
+ratio of the two (the Platform's overhead), for each sheet asked for (``taut``, the first
+sheet; ``draped:N``, the paper's draped sheet at N cells per module; ``draped``, at its
+default resolution), with each sheet's speed relative to the first one. Usage::
 
     python benchmarks/sim_speed.py [--seconds 4] [--repeats 3] [--grids 1x1,2x2,3x3,4x4]
+        [--sheets taut,draped:4,draped]
 """
 
 from __future__ import annotations
@@ -28,7 +31,8 @@ import numpy as np
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object
 from mantagrid.platform.base import PlacedObject, Scene
-from mantagrid.platform.fabric import FabricPlatform
+from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
+from mantagrid.platform.fabric.config import DrapedSheet
 
 
 def _commands(layout: Layout, k: int) -> np.ndarray:
@@ -37,9 +41,23 @@ def _commands(layout: Layout, k: int) -> np.ndarray:
     return 0.05 * phase * layout.actuator_positions[:, 0] / max(layout.width_m / 2, 1e-9)
 
 
-def bench(grid: str, seconds: float, repeats: int) -> dict[str, float]:
+def sheet_config(name: str) -> FabricPlatformConfig:
+    """``taut``, ``draped`` or ``draped:N`` as a fabric config."""
+    kind, _, cells = name.partition(":")
+    if kind == "taut":
+        return FabricPlatformConfig.taut()
+    if kind != "draped":
+        raise SystemExit(f"unknown sheet {name!r}: use taut, draped or draped:N")
+    if not cells:
+        return FabricPlatformConfig.draped()
+    n = int(cells)
+    sheet = DrapedSheet(cells_per_module=n, drape_cells_per_module=max(16, n))
+    return FabricPlatformConfig(fabric=sheet)
+
+
+def bench(grid: str, seconds: float, repeats: int, sheet: str = "taut") -> dict[str, float]:
     layout = Layout.from_grid(grid)
-    platform = FabricPlatform(layout)
+    platform = FabricPlatform(layout, sheet_config(sheet))
     scene = Scene((PlacedObject(get_object("sphere"), *layout.module_center(0)),))
     periods = int(round(seconds / platform.control_period_s))
     commands = [_commands(layout, k) for k in range(periods)]
@@ -87,25 +105,31 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=4.0, help="simulated seconds per run")
     parser.add_argument("--grids", default="1x1,2x2,3x3,4x4")
     parser.add_argument("--repeats", type=int, default=3, help="interleaved runs, best kept")
+    parser.add_argument("--sheets", default="taut,draped", help="taut, draped, draped:N")
     args = parser.parse_args()
     print(
         f"mujoco {mujoco.__version__}, one thread, {args.seconds:g} s simulated per loop, "
         f"best of {args.repeats} interleaved runs after a warm-up"
     )
     header = (
-        f"{'grid':>5} {'verts':>6} {'bare steps/s':>13} {'bare RTF':>9} "
-        f"{'Platform steps/s':>17} {'Platform RTF':>13} {'overhead':>9}"
+        f"{'grid':>5} {'sheet':>10} {'verts':>6} {'bare steps/s':>13} {'bare RTF':>9} "
+        f"{'Platform steps/s':>17} {'Platform RTF':>13} {'overhead':>9} {'vs first':>9}"
     )
     print(header)
     print("-" * len(header))
+    sheets = [s.strip() for s in args.sheets.split(",") if s.strip()]
     for grid in args.grids.split(","):
-        r = bench(grid.strip(), args.seconds, args.repeats)
-        print(
-            f"{grid:>5} {r['nflexvert']:>6.0f} {r['bare_steps_per_s']:>13.0f} "
-            f"{r['bare_rtf']:>9.2f} {r['platform_steps_per_s']:>17.0f} "
-            f"{r['platform_rtf']:>13.2f} {r['overhead']:>8.1%}",
-            flush=True,
-        )
+        first = None
+        for sheet in sheets:
+            r = bench(grid.strip(), args.seconds, args.repeats, sheet)
+            first = first or r["platform_rtf"]
+            print(
+                f"{grid:>5} {sheet:>10} {r['nflexvert']:>6.0f} {r['bare_steps_per_s']:>13.0f} "
+                f"{r['bare_rtf']:>9.2f} {r['platform_steps_per_s']:>17.0f} "
+                f"{r['platform_rtf']:>13.2f} {r['overhead']:>8.1%} "
+                f"{r['platform_rtf'] / first:>8.2f}x",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -120,7 +120,7 @@ def test_point_query_uses_the_boundary_rule() -> None:
 
 @pytest.mark.sim
 def test_model_reports_the_sheet_and_sizes() -> None:
-    result = run_cli("model", "--grid", "1x1", "--json")
+    result = run_cli("model", "--grid", "1x1", "--fabric", "draped", "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     sheet = report["sheet"]
@@ -129,6 +129,6 @@ def test_model_reports_the_sheet_and_sizes() -> None:
     n = sheet["cells_per_module"]
     assert sheet["vertices"] == (n + 1) ** 2 == report["nflexvert"]
     assert report["nu"] == 4 and report["nflex"] == 1
-    taut = json.loads(run_cli("model", "--grid", "1x1", "--fabric", "taut", "--json").stdout)
+    taut = json.loads(run_cli("model", "--grid", "1x1", "--json").stdout)  # the default sheet
     assert taut["sheet"]["kind"] == "taut" and taut["nflexvert"] == 49
     assert taut["sheet"]["cloth_m"] == [0.7, 0.7]  # the span and a 0.1 m margin

@@ -89,3 +89,21 @@ def test_drapes_are_cached_and_reloaded_unchanged(tmp_path: Path) -> None:
     np.testing.assert_array_equal(again.positions, first.positions)
     assert again.mesh == first.mesh
     assert drape_key(layout, 1.25, COARSE) != drape_key(layout, 1.2, COARSE)
+
+
+@pytest.mark.parametrize("grid", ["1x1", "2x2", "3x3", "1x4", "4x4"])
+def test_the_shipped_drapes_match_the_solver_and_hang_from_the_actuators(grid: str) -> None:
+    """The package ships the default drape of every grid the suite and experiments use
+    (a solver change that misses them would make every first build compute them again)."""
+    from mantagrid.cloth.cache import shipped_path
+    from mantagrid.cloth.drape import DrapeShape
+
+    layout = Layout.from_grid(grid)
+    path = shipped_path(drape_key(layout, 1.2, DrapeSettings(cells_per_module=16)))
+    assert path is not None, f"no shipped drape for {grid}"
+    shape = DrapeShape.load(path)
+    tops = np.array([[*layout.actuator_xy(a), 0.0] for a in range(layout.n_actuators)])
+    pinned = shape.resample(16)
+    nearest = np.min(np.linalg.norm(pinned[None, :, :] - tops[:, None, :], axis=2), axis=1)
+    assert np.max(nearest) < 1e-6  # every actuator top holds a vertex
+    assert np.min(pinned[:, 2]) < -0.1  # and the cloth hangs below them

@@ -19,6 +19,7 @@ RANKS = {
     "mantagrid.events": 0,
     "mantagrid.configuration": 0,
     "mantagrid.layout": 1,
+    "mantagrid.cloth": 2,
     "mantagrid.objects": 1,
     "mantagrid.control": 2,
     "mantagrid.planning": 2,

@@ -16,7 +16,7 @@ JsonOption = Annotated[bool, typer.Option("--json", help="print JSON instead of 
 FabricOption = Annotated[
     str | None,
     typer.Option(
-        "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
+        "--fabric", help="the fabric backend's sheet: taut (default) or draped (the paper's)"
     ),
 ]
 

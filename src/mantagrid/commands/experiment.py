@@ -34,9 +34,9 @@ def register(app: typer.Typer) -> None:
         fabric: Annotated[
             str,
             typer.Option(
-                "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
+                "--fabric", help="the fabric backend's sheet: taut (default) or draped (paper's)"
             ),
-        ] = "draped",
+        ] = "taut",
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""

@@ -35,7 +35,7 @@ def model(
     specs = [with_name(s, f"{s.name}{i}") if len(specs) > 1 else s for i, s in enumerate(specs)]
     from mantagrid.platform import fabric as fabric_backend  # after the checks: no MuJoCo
 
-    config = fabric_backend.FabricPlatformConfig.for_sheet(fabric or "draped")
+    config = fabric_backend.FabricPlatformConfig.for_sheet(fabric)
     progress = None if as_json else (lambda line: typer.echo(line, err=True))
     spec, _ = fabric_backend.build_spec(lay, config, specs, progress)
     built = fabric_backend.build_model(lay, config, specs)

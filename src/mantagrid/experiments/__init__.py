@@ -26,6 +26,8 @@ EXPERIMENTS: dict[str, str] = {
     "multi-object": "mantagrid.experiments.multi_object:EXPERIMENT",
     "interference": "mantagrid.experiments.interference:EXPERIMENT",
     "surface-validation": "mantagrid.experiments.surface_validation:EXPERIMENT",
+    "fabric-response": "mantagrid.experiments.fabric:RESPONSE",
+    "fabric-convergence": "mantagrid.experiments.fabric:CONVERGENCE",
 }
 
 

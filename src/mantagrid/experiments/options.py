@@ -11,7 +11,8 @@ from mantagrid.configuration import ConfigModel
 from mantagrid.layout import parse_grid
 
 DEFAULT_BACKEND: Literal["fabric"] = "fabric"
-DEFAULT_FABRIC: Literal["draped"] = "draped"
+DEFAULT_FABRIC: Literal["taut"] = "taut"
+"""The sheet experiments run on unless asked (platform.fabric.config.DEFAULT_SHEET)."""
 BACKENDS = ("fabric", "sim", "surface")
 """The backends experiments run on (``sim`` is the fabric's old name)."""
 

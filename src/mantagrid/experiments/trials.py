@@ -67,7 +67,10 @@ def trial_backend(trial: Trial) -> str:
 
 
 def trial_backend_options(trial: Trial) -> dict[str, Any]:
-    """What the trial's backend is built with (the sheet, for the fabric)."""
+    """What the trial's backend is built with: the sheet's name (``fabric``) or a whole
+    fabric config (``fabric_config``, a mapping), for the fabric."""
+    if trial.params.get("fabric_config") is not None:
+        return {"config": trial.params["fabric_config"]}
     fabric = trial.params.get("fabric")
     return {} if fabric is None else {"fabric": fabric}
 

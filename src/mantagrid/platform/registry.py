@@ -88,18 +88,21 @@ def _only(name: str, options: Mapping[str, Any], allowed: tuple[str, ...] = ()) 
 
 
 def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    """``fabric``: ``draped`` (default) or ``taut``; ``config``: a YAML of
-    :class:`~mantagrid.platform.fabric.FabricPlatformConfig` (for instance what
-    ``mantagrid fabric calibrate`` writes). Not both."""
+    """``fabric``: ``taut`` (default) or ``draped``; ``config``: a YAML file of
+    :class:`~mantagrid.platform.fabric.FabricPlatformConfig`, or the same keys as a mapping
+    (what a trial that varies the sheet passes). Not both."""
     _only("fabric", options, ("fabric", "config"))
+    from mantagrid.configuration import validate
     from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig, load_config
 
-    sheet, path = options.get("fabric"), options.get("config")
-    if sheet is not None and path is not None:
+    sheet, config = options.get("fabric"), options.get("config")
+    if sheet is not None and config is not None:
         raise ConfigError("give the fabric backend --fabric or --config, not both")
-    if path is not None:
-        return FabricPlatform(layout, load_config(path))
-    return FabricPlatform(layout, FabricPlatformConfig.for_sheet(sheet or "draped"))
+    if isinstance(config, Mapping):
+        return FabricPlatform(layout, validate(FabricPlatformConfig, config, "fabric config"))
+    if config is not None:
+        return FabricPlatform(layout, load_config(config))
+    return FabricPlatform(layout, FabricPlatformConfig.for_sheet(sheet))
 
 
 def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:

@@ -76,7 +76,9 @@ class DrapedSheet(SheetContact):
     young_pa: float = Field(5e5, gt=0.0, description="Young's modulus of the membrane model")
     poisson: float = Field(0.3, ge=0.0, lt=0.5)
     thickness_m: float = Field(1e-3, gt=0.0, le=0.01)
-    damping: float = Field(0.0, ge=0.0, le=1.0, description="elastic damping of the membrane")
+    damping: float = Field(
+        0.001, ge=0.0, le=1.0, description="elastic damping of the membrane (0 makes MuJoCo warn)"
+    )
     elastic2d: Literal["stretch", "both"] = Field(
         "stretch", description="stretch only, or stretch and bending"
     )
@@ -93,6 +95,13 @@ class DrapedSheet(SheetContact):
 
 SheetConfig = Annotated[DrapedSheet | TautSheet, Field(discriminator="kind")]
 SHEETS = ("draped", "taut")
+DEFAULT_SHEET: Literal["taut"] = "taut"
+"""The sheet a plain run gets. Still the taut one: the controllers, timed schedules and
+results are tuned to it; the draped sheet (``--fabric draped``) becomes the default once they
+are re-derived on it (docs/fabric.md says where that stands)."""
+LOST_BELOW_REST_M = {"taut": 0.45, "draped": 0.6}
+"""How far below rest height an object has fallen off, per sheet (the draped sheet hangs
+about 0.2 m lower, so its objects rest lower)."""
 
 
 class ActuatorConfig(ConfigModel):
@@ -115,7 +124,7 @@ class FabricPlatformConfig(ConfigModel):
     control_period_s: float = Field(0.1, gt=0.0, le=10.0, description="one apply() (10 Hz)")
     rest_height_m: float = Field(0.7, gt=0.2, le=3.0)
     stroke_m: float = Field(0.2, gt=0.0, le=1.0, description="actuators move ±stroke")
-    fabric: SheetConfig = Field(DrapedSheet(), description="the sheet: draped or taut")
+    fabric: SheetConfig = Field(TautSheet(), description="the sheet: draped or taut")
     actuator: ActuatorConfig = ActuatorConfig()
     tracker: TrackerConfig = TrackerConfig()
     solver_iterations: int = Field(50, ge=1, le=1000)
@@ -127,22 +136,38 @@ class FabricPlatformConfig(ConfigModel):
         0.5, ge=0.0, le=20.0, description="objects seat on the fabric before time 0"
     )
     drop_height_m: float = Field(0.003, ge=0.0, le=0.2, description="gap when placing objects")
-    lost_below_rest_m: float = Field(
-        0.6, gt=0.0, description="an object this far below rest height has fallen off"
+    lost_below_rest_m: float | None = Field(
+        None,
+        gt=0.0,
+        description="an object this far below rest height has fallen off (default: per sheet)",
     )
+
+    @property
+    def lost_depth_m(self) -> float:
+        """``lost_below_rest_m``, or the sheet's own default when it is not set."""
+        if self.lost_below_rest_m is not None:
+            return self.lost_below_rest_m
+        return LOST_BELOW_REST_M[self.fabric.kind]
 
     @classmethod
     def taut(cls) -> FabricPlatformConfig:
         """The first, taut sheet with the settings its results were made with."""
-        return cls(fabric=TautSheet(), lost_below_rest_m=0.45)
+        return cls(fabric=TautSheet())
 
     @classmethod
-    def for_sheet(cls, sheet: str) -> FabricPlatformConfig:
-        """The default config of the sheet called ``sheet`` (``draped`` or ``taut``)."""
+    def draped(cls) -> FabricPlatformConfig:
+        """The paper's draped sheet (0.6 m of cloth per 0.5 m module)."""
+        return cls(fabric=DrapedSheet())
+
+    @classmethod
+    def for_sheet(cls, sheet: str | None = None) -> FabricPlatformConfig:
+        """The default config of the sheet called ``sheet`` (``draped`` or ``taut``; None:
+        the default sheet)."""
+        sheet = sheet or DEFAULT_SHEET
         if sheet == "taut":
             return cls.taut()
         if sheet == "draped":
-            return cls()
+            return cls.draped()
         raise ConfigError(f"unknown fabric {sheet!r}; use {' or '.join(SHEETS)}")
 
 

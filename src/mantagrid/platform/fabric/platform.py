@@ -143,7 +143,7 @@ class FabricPlatform(MujocoPlatform):
     def _scan_objects(self, scene: Scene, events: list[Event], time_s: float) -> None:
         """Detect objects that left the workspace or the sheet, or went under it."""
         x0, x1, y0, y1 = self.built.sheet.extent
-        floor_z = self.config.rest_height_m - self.config.lost_below_rest_m
+        floor_z = self.config.rest_height_m - self.config.lost_depth_m
         for spec, body in zip(self.built.objects, self.built.object_body, strict=True):
             name, pos = spec.name, self.data.xpos[body]
             x, y, z = (float(v) for v in pos)
