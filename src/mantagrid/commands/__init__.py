@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "hardware",
     "plan",
     "surface",
+    "fabric",
 )
 
 

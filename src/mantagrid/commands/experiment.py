@@ -37,6 +37,15 @@ def register(app: typer.Typer) -> None:
                 "--fabric", help="the fabric backend's sheet: taut (default) or draped (paper's)"
             ),
         ] = "taut",
+        fabric_config: Annotated[
+            Path | None,
+            typer.Option(
+                "--fabric-config", help="a fabric config YAML (e.g. a calibration) to run on"
+            ),
+        ] = None,
+        repeats: Annotated[
+            int | None, typer.Option("--repeats", help="at most this many seeds per trial")
+        ] = None,
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
@@ -56,6 +65,8 @@ def register(app: typer.Typer) -> None:
             mode=mode,
             backend=backend,
             fabric=fabric,
+            fabric_config=fabric_config,
+            repeats=repeats,
         )
 
 

@@ -30,6 +30,12 @@ class ExperimentOptions(ConfigModel):
     fabric: Literal["draped", "taut"] = Field(
         DEFAULT_FABRIC, description="the fabric backend's sheet: the paper's draped one or taut"
     )
+    repeats: int | None = Field(
+        None, ge=1, le=100, description="at most this many repeats (seeds) of each trial"
+    )
+    fabric_config: Path | None = Field(
+        None, description="a whole fabric config (YAML; e.g. a calibration) instead of --fabric"
+    )
     extra: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("backend", mode="before")

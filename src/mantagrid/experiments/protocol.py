@@ -60,8 +60,12 @@ def experiment_command(name: str, options: ExperimentOptions) -> str:
         parts.append(f"--grid {options.grid}")
     if options.mode:
         parts.append(f"--mode {options.mode}")
+    if options.repeats:
+        parts.append(f"--repeats {options.repeats}")
     if options.backend != DEFAULT_BACKEND:
         parts.append(f"--backend {options.backend}")
+    elif options.fabric_config is not None:
+        parts.append(f"--fabric-config {options.fabric_config}")
     elif options.fabric != DEFAULT_FABRIC:
         parts.append(f"--fabric {options.fabric}")
     return " ".join(parts)

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from mantagrid.experiments.options import DEFAULT_BACKEND, DEFAULT_FABRIC
@@ -46,13 +48,35 @@ def _joined(*parts: str) -> str:
     return "+".join(p for p in parts if p)
 
 
-def on_backend(trials: list[Trial], backend: str, fabric: str = DEFAULT_FABRIC) -> list[Trial]:
-    """The trials to run on ``backend`` (with the ``fabric`` sheet): the key gets the
-    backend's name in front (and ``taut-`` for the old sheet), the params a ``backend``
-    (and a ``fabric``), the definition the physics' fingerprint."""
+def on_backend(
+    trials: list[Trial],
+    backend: str,
+    fabric: str = DEFAULT_FABRIC,
+    fabric_config: Path | None = None,
+) -> list[Trial]:
+    """The trials to run on ``backend`` (with the ``fabric`` sheet, or the whole fabric
+    config in the YAML file ``fabric_config``): the key gets the backend's name in front
+    (``draped-`` for the draped sheet, ``cfg-<hash>-`` for a config file), the params a
+    ``backend`` (a ``fabric``, a ``fabric_config`` mapping), the definition the physics'
+    fingerprint."""
     prefix, extra = "", {}
     if backend not in (DEFAULT_BACKEND, "sim"):
         prefix, extra = f"{backend}-", {"backend": backend}
+    elif fabric_config is not None:
+        from mantagrid.platform.fabric.config import load_config
+
+        data = load_config(fabric_config).model_dump(mode="json")
+        digest = hashlib.sha1(json.dumps(data, sort_keys=True).encode()).hexdigest()[:10]
+        trials = [
+            Trial(
+                f"cfg-{digest}-{t.key}",
+                {**t.params, "fabric_config": data},
+                t.seed,
+                _joined(t.definition, digest),
+            )
+            for t in trials
+        ]
+        return trials
     elif fabric != DEFAULT_FABRIC:
         prefix, extra = f"{fabric}-", {"fabric": fabric}
     physics = platform_fingerprint(backend, fabric)

@@ -61,6 +61,7 @@ class Directional:
             ],
             options.backend,
             options.fabric,
+            options.fabric_config,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

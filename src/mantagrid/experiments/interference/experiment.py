@@ -67,6 +67,7 @@ class Interference:
             for obj in objects:
                 for label in strategies:
                     repeats = REPEATS if scenario.grid == "2x2" else BEYOND_REPEATS
+                    repeats = min(repeats, options.repeats or repeats)
                     for seed in range(1 if options.quick else repeats):
                         out.append(
                             Trial(
@@ -76,7 +77,7 @@ class Interference:
                                 definition(scenario, STRATEGY_CHOICES[label]),
                             )
                         )
-        return on_backend(out, options.backend, options.fabric)
+        return on_backend(out, options.backend, options.fabric, options.fabric_config)
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         return run_trial(trial, runs_dir)

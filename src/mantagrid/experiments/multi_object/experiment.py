@@ -84,6 +84,7 @@ class MultiObject:
             ],
             options.backend,
             options.fabric,
+            options.fabric_config,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

@@ -38,6 +38,7 @@ class Passing:
     def trials(self, options: ExperimentOptions) -> list[Trial]:
         objects = ("sphere", "puck") if options.quick else OBJECTS
         n = 2 if options.quick else TRIALS
+        n = min(n, options.repeats or n)
         mode = options.mode or "timed"
         grid = options.grid or "2x2"
         return on_backend(
@@ -50,6 +51,7 @@ class Passing:
             ],
             options.backend,
             options.fabric,
+            options.fabric_config,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

@@ -168,9 +168,12 @@ def _add_actuators(spec: mujoco.MjSpec, layout: Layout, config: FabricPlatformCo
         motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
 
 
-def add_object(spec: mujoco.MjSpec, obj: ObjectSpec, index: int) -> mujoco.MjsGeom:
-    """Add ``obj`` as a free body with the catalogue's shape, mass and friction; the
-    body is parked far from the platform until a reset puts it in place."""
+def add_object(
+    spec: mujoco.MjSpec, obj: ObjectSpec, index: int, friction_scale: float = 1.0
+) -> mujoco.MjsGeom:
+    """Add ``obj`` as a free body with the catalogue's shape, mass and friction (times
+    ``friction_scale``: the sheet's, on the draped sheet); the body is parked far from the
+    platform until a reset puts it in place."""
     # parked far from the platform until reset() puts it in place
     body = spec.worldbody.add_body(name=object_body_name(obj.name), pos=[100.0 + 5 * index, 0, 1])
     body.add_freejoint(name=f"{object_body_name(obj.name)}_free")
@@ -196,7 +199,7 @@ def add_object(spec: mujoco.MjSpec, obj: ObjectSpec, index: int) -> mujoco.MjsGe
         size=size,
         quat=quat,
         mass=obj.mass_kg,
-        friction=list(obj.friction),
+        friction=[friction_scale * f for f in obj.friction],
         condim=6,
         solref=[0.004, 1.0],
         contype=_OBJECT_BITS,
@@ -237,8 +240,10 @@ def build_spec(
     # whole sheet (DESIGN §5)
     for name in replaced:
         spec.delete(spec.body(name))
+    sheet = config.fabric
+    scale = sheet.object_friction_scale if isinstance(sheet, DrapedSheet) else 1.0
     for index, obj in enumerate(objects):
-        add_object(spec, obj, index)
+        add_object(spec, obj, index, scale)
     return spec, mesh
 
 

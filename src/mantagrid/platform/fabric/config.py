@@ -85,6 +85,12 @@ class DrapedSheet(SheetContact):
     vertex_drag_per_s: float = Field(
         0.0, ge=0.0, le=50.0, description="drag on the sheet's vertices (-gamma m v): air, seams"
     )
+    object_friction_scale: float = Field(
+        1.0,
+        ge=0.1,
+        le=5.0,
+        description="sheet-object friction: each object's catalogue friction times this",
+    )
 
     @model_validator(mode="after")
     def _drape_at_least_as_fine(self) -> DrapedSheet:

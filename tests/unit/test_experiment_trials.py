@@ -1,0 +1,47 @@
+"""Trials on other physics: keys, params and definitions that keep rows apart."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from mantagrid.experiments.options import ExperimentOptions
+from mantagrid.experiments.protocol import experiment_command
+from mantagrid.experiments.trials import Trial, on_backend, trial_backend_options
+
+TRIALS = [Trial("a", {"object": "sphere"}, 0, "def")]
+
+
+def test_the_default_sheet_keeps_the_keys_and_the_draped_one_is_kept_apart() -> None:
+    (taut,) = on_backend(TRIALS, "fabric", "taut")
+    (draped,) = on_backend(TRIALS, "fabric", "draped")
+    assert taut.key == "a" and trial_backend_options(taut) == {}
+    assert draped.key == "draped-a" and trial_backend_options(draped) == {"fabric": "draped"}
+    assert taut.definition != draped.definition  # other physics: stored rows run again
+
+
+def test_a_fabric_config_file_goes_into_the_params_and_its_hash_into_key_and_definition(
+    tmp_path: Path,
+) -> None:
+    soft, stiff = tmp_path / "soft.yaml", tmp_path / "stiff.yaml"
+    soft.write_text(yaml.safe_dump({"fabric": {"kind": "draped", "young_pa": 5e4}}))
+    stiff.write_text(yaml.safe_dump({"fabric": {"kind": "draped", "young_pa": 5e5}}))
+    (on_soft,) = on_backend(TRIALS, "fabric", "taut", soft)
+    (on_stiff,) = on_backend(TRIALS, "fabric", "taut", stiff)
+    assert on_soft.key.startswith("cfg-") and on_soft.key.endswith("-a")
+    assert on_soft.key != on_stiff.key and on_soft.definition != on_stiff.definition
+    config = trial_backend_options(on_soft)["config"]
+    assert config["fabric"]["young_pa"] == 5e4 and config["fabric"]["kind"] == "draped"
+    assert on_soft.params["object"] == "sphere"
+
+
+def test_the_reproducing_command_names_every_option_that_changes_the_rows(tmp_path: Path) -> None:
+    path = tmp_path / "cal.yaml"
+    options = ExperimentOptions(repeats=1, fabric_config=path, quick=True)
+    assert experiment_command("interference", options) == (
+        f"mantagrid experiment interference --quick --repeats 1 --fabric-config {path}"
+    )
+    assert experiment_command("passing", ExperimentOptions(fabric="draped")) == (
+        "mantagrid experiment passing --fabric draped"
+    )
