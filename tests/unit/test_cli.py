@@ -100,6 +100,9 @@ def test_objects_lists_the_catalogue() -> None:
         (("layout", "--point", "0.7,0"), "outside the 2x2 workspace"),
         (("layout", "--point", "1,2,3"), "bad point"),
         (("layout", "--point", "nan,0"), "finite"),
+        (("fabric", "calibrate", "--jobs", "0"), "--jobs must be at least 1"),
+        (("fabric", "calibrate", "--cells", "1"), "cells_per_module"),
+        (("experiment", "interference", "--fabric-config", "nowhere.yaml"), "nowhere.yaml"),
     ],
 )
 def test_bad_input_gives_one_line_error(args: tuple[str, ...], needle: str) -> None:

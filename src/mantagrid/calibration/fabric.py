@@ -34,6 +34,7 @@ from mantagrid.calibration.fabric_search import (
     coordinate_search,
     fit_loss,
 )
+from mantagrid.configuration import validate
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.runner import run_trials
 from mantagrid.experiments.tables import fmt, markdown_table
@@ -73,7 +74,7 @@ def paper_fit_rows() -> dict[tuple[str, str], dict[str, float]]:
 def sheet_for(base: FabricPlatformConfig, point: Mapping[str, Any]) -> FabricPlatformConfig:
     """``base`` with its draped sheet's keys in ``point`` changed."""
     sheet = base.fabric if isinstance(base.fabric, DrapedSheet) else DrapedSheet()
-    updated = DrapedSheet.model_validate({**sheet.model_dump(), **point})
+    updated = validate(DrapedSheet, {**sheet.model_dump(), **point}, "draped sheet")
     return base.model_copy(update={"fabric": updated})
 
 

@@ -20,7 +20,9 @@ def calibrate(
         "runs/fabric-calibration"
     ),
     jobs: Annotated[int, typer.Option("--jobs", help="fit rows run in parallel")] = 1,
-    sweeps: Annotated[int, typer.Option("--sweeps", help="passes over the parameters")] = 1,
+    sweeps: Annotated[
+        int, typer.Option("--sweeps", help="passes over the parameters (0: score the start)")
+    ] = 1,
     cells: Annotated[
         int | None, typer.Option("--cells", help="cells per module of the simulated sheet")
     ] = None,
@@ -43,8 +45,8 @@ def calibrate(
     from mantagrid.errors import ConfigError
     from mantagrid.platform.fabric.config import FabricPlatformConfig, load_config
 
-    if jobs < 1 or sweeps < 1:
-        raise ConfigError("--jobs and --sweeps must be at least 1")
+    if jobs < 1 or sweeps < 0:
+        raise ConfigError("--jobs must be at least 1 and --sweeps at least 0")
     base = load_config(config) if config is not None else FabricPlatformConfig.draped()
     if cells is not None:
         base = sheet_for(base, {"cells_per_module": cells})

@@ -91,6 +91,9 @@ def validate(
     quick: Annotated[bool, typer.Option("--quick", help="a small subset")] = False,
     out: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
     jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
+    fabric: Annotated[
+        str, typer.Option("--fabric", help="the fabric backend's sheet: taut or draped")
+    ] = "taut",
     no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
 ) -> None:
     """Run the same scenarios on the fabric and the surface backends and compare them."""
@@ -98,7 +101,14 @@ def validate(
 
     name = "surface-validation"
     folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
-    run_and_print(name, quick=quick, out_dir=folder, jobs=jobs, show_progress=not no_progress)
+    run_and_print(
+        name,
+        quick=quick,
+        out_dir=folder,
+        jobs=jobs,
+        show_progress=not no_progress,
+        fabric=fabric,
+    )
 
 
 def register(app: typer.Typer) -> None:

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from mantagrid.experiments.interference.scenarios import SCENARIOS, STRATEGY_CHOICES, definition
-from mantagrid.experiments.options import ExperimentOptions
+from mantagrid.experiments.options import DEFAULT_FABRIC, ExperimentOptions
 from mantagrid.experiments.trials import Trial, platform_fingerprint
 
 NAME = "surface-validation"
@@ -56,19 +56,24 @@ def cases(options: ExperimentOptions) -> list[tuple[str, dict[str, Any]]]:
 
 
 def validation_trials(options: ExperimentOptions) -> list[Trial]:
-    """Every case on both backends (the fabric's default sheet); a row made on other
-    physics (another sheet, other defaults) runs again."""
-    physics = {backend: platform_fingerprint(backend) for backend in BACKENDS}
-    return [
-        Trial(
-            f"{backend}-{case}",
-            {**params, "case": case, "backend": backend},
-            0,
-            "+".join(p for p in (_definition(params), physics[backend]) if p),
-        )
-        for case, params in cases(options)
-        for backend in BACKENDS
-    ]
+    """Every case on both backends (the fabric with the ``--fabric`` sheet); a row made on
+    other physics (another sheet, other defaults) runs again."""
+    sheet = {} if options.fabric == DEFAULT_FABRIC else {"fabric": options.fabric}
+    physics = {backend: platform_fingerprint(backend, options.fabric) for backend in BACKENDS}
+    trials = []
+    for case, params in cases(options):
+        for backend in BACKENDS:
+            extra = sheet if backend == "fabric" else {}
+            label = "-".join([backend, *extra.values()])
+            trials.append(
+                Trial(
+                    f"{label}-{case}",
+                    {**params, "case": case, "backend": backend, **extra},
+                    0,
+                    "+".join(p for p in (_definition(params), physics[backend]) if p),
+                )
+            )
+    return trials
 
 
 def _definition(params: Mapping[str, Any]) -> str:

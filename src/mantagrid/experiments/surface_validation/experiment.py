@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mantagrid.experiments.options import ExperimentOptions
+from mantagrid.experiments.options import DEFAULT_FABRIC, ExperimentOptions
 from mantagrid.experiments.protocol import ExperimentReport, ReportContext
 from mantagrid.experiments.surface_validation.analysis import (
     comparison,
@@ -32,7 +32,10 @@ class SurfaceValidation:
     name = NAME
 
     def command(self, options: ExperimentOptions) -> str:
-        return f"mantagrid surface validate{' --quick' if options.quick else ''}"
+        parts = ["mantagrid surface validate"]
+        parts += ["--quick"] if options.quick else []
+        parts += [f"--fabric {options.fabric}"] if options.fabric != DEFAULT_FABRIC else []
+        return " ".join(parts)
 
     def trials(self, options: ExperimentOptions) -> list[Trial]:
         return validation_trials(options)

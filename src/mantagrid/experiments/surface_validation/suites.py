@@ -11,9 +11,14 @@ from mantagrid.experiments.episodes import leg_summary, simulate_reach_sequence
 from mantagrid.experiments.interference.trial import run_trial as run_interference_trial
 from mantagrid.experiments.surface_validation.cases import GRID
 from mantagrid.experiments.target_reaching import EXPERIMENT as TARGET_REACHING
-from mantagrid.experiments.trials import Trial
+from mantagrid.experiments.trials import Trial, trial_backend_options
 from mantagrid.layout import Layout
 from mantagrid.runtime.reach import ReachConfig
+
+
+def _sheet(trial: Trial) -> dict[str, Any]:
+    """The fabric sheet the trial names (none: the default sheet)."""
+    return {"fabric": trial.params["fabric"]} if "fabric" in trial.params else {}
 
 
 def _run_passing(trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -29,6 +34,7 @@ def _run_passing(trial: Trial, runs_dir: Path) -> dict[str, Any]:
         runs_dir=runs_dir,
         name=f"surface-validation-{trial.key}",
         backend=trial.params["backend"],
+        backend_options=trial_backend_options(trial),
     )
     summary = leg_summary(run.results, 1)
     final = run.track[-1, 1:] if run.track.shape[0] else None
@@ -49,6 +55,7 @@ def _run_reach(trial: Trial, runs_dir: Path) -> dict[str, Any]:
             "mode": "closed-loop",
             "object": trial.params["object"],
             "backend": trial.params["backend"],
+            **_sheet(trial),
         },
         trial.seed,
     )
@@ -64,6 +71,7 @@ def _run_interference(trial: Trial, runs_dir: Path) -> dict[str, Any]:
             "object": trial.params["object"],
             "strategy": "none",
             "backend": trial.params["backend"],
+            **_sheet(trial),
         },
         trial.seed,
     )
