@@ -66,7 +66,27 @@ def comparison(summary: Sequence[Mapping[str, Any]]) -> str:
                     f"{obj}, {key}: without compensation the object left its module in "
                     f"{opp['lost']} repeats, the platform in {opp['off_platform']} (paper: lost)"
                 )
+            half, full = (
+                by_key.get((key, obj, "half-mirror")),
+                by_key.get((key, obj, "full-mirror")),
+            )
+            if opp and half and full:
+                lines.append(f"{obj}, {key}: {_between(opp, half, full)}")
     return "\n".join(lines)
+
+
+def _rank(entry: Mapping[str, Any]) -> float:
+    """RMSE_xy, with a lost object worse than any measured one."""
+    return float("inf") if entry["rmse"] is None else float(entry["rmse"])
+
+
+def _between(none: Mapping[str, Any], half: Mapping[str, Any], full: Mapping[str, Any]) -> str:
+    """The paper's half-mirror lies between no compensation and full-mirror."""
+    holds = _rank(full) <= _rank(half) <= _rank(none)
+    return (
+        f"half-mirror ({_rmse_text(half)}) between none ({_rmse_text(none)}) and full-mirror "
+        f"({_rmse_text(full)}): " + ("holds" if holds else "does NOT hold")
+    )
 
 
 def _rmse_text(entry: Mapping[str, Any]) -> str:
