@@ -51,3 +51,17 @@ def test_coordinate_search_keeps_the_start_when_nothing_is_better() -> None:
     space = (Parameter("a", (0.0, 1.0)),)
     result = coordinate_search(lambda p: abs(float(p["a"]) - 0.5), {"a": 0.5}, space)
     assert result.best == {"a": 0.5} and len(result.history) == 3
+
+
+def test_fit_rows_are_averaged_over_seeds_and_a_lost_seed_counts_as_the_worst() -> None:
+    from mantagrid.calibration.fabric import FIT_ROWS, mean_rows
+
+    def row(key: tuple[str, str], rmse: float | None) -> dict[str, object]:
+        return {"scenario": key[0], "object": key[1], "rmse": rmse, "d_max": rmse, "d_final": rmse}
+
+    first, second = FIT_ROWS[0], FIT_ROWS[1]
+    rows = [row(first, 0.1), row(first, 0.3), row(first, None), row(second, None)]
+    means = mean_rows(rows)
+    assert means[first]["rmse"] == pytest.approx((0.1 + 0.3 + 0.3) / 3)
+    assert means[first]["lost"] == 1 and means[first]["seeds"] == 3
+    assert means[second]["rmse"] is None and means[second]["lost"] == 1

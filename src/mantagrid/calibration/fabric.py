@@ -83,19 +83,41 @@ def config_digest(config: FabricPlatformConfig) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:10]
 
 
-def fit_trials(config: FabricPlatformConfig) -> list[Trial]:
-    """The four fit rows on ``config``, as interference trials."""
+def fit_trials(config: FabricPlatformConfig, seeds: int = 1) -> list[Trial]:
+    """The four fit rows on ``config``, as interference trials, ``seeds`` placements each."""
     data = config.model_dump(mode="json")
     digest = config_digest(config)
     return [
         Trial(
-            f"{digest}-{scenario}-{obj}",
+            f"{digest}-{scenario}-{obj}" + (f"-s{seed}" if seed else ""),
             {"scenario": scenario, "strategy": "none", "object": obj, "fabric_config": data},
-            0,
+            seed,
             digest,
         )
+        for seed in range(seeds)
         for scenario, obj in FIT_ROWS
     ]
+
+
+def mean_rows(
+    rows: Sequence[Mapping[str, Any]],
+) -> dict[tuple[str, str], dict[str, Any]]:
+    """Each fit row's metrics averaged over its seeds (None where every seed lost it; a
+    seed that lost it counts as the largest displacement of the others)."""
+    out: dict[tuple[str, str], dict[str, Any]] = {}
+    for key in FIT_ROWS:
+        mine = [r for r in rows if (r["scenario"], r["object"]) == key]
+        row: dict[str, Any] = {"seeds": len(mine), "lost": sum(r[METRICS[0]] is None for r in mine)}
+        for metric in METRICS:
+            values = [r[metric] for r in mine if r[metric] is not None]
+            if not values:
+                row[metric] = None
+                continue
+            worst = max(values)
+            filled = [worst if r[metric] is None else r[metric] for r in mine]
+            row[metric] = sum(filled) / len(filled)
+        out[key] = row
+    return out
 
 
 @dataclass
@@ -115,8 +137,10 @@ def calibrate_fabric(
     sweeps: int = 1,
     jobs: int = 1,
     progress: Callable[[str], None] | None = None,
+    seeds: int = 1,
 ) -> FabricCalibration:
-    """Search ``space`` from ``base`` (default: the draped sheet's defaults)."""
+    """Search ``space`` from ``base`` (default: the draped sheet's defaults); each point
+    scored on the fit rows averaged over ``seeds`` placements."""
     from mantagrid.experiments.interference.trial import run_trial
 
     base = base or FabricPlatformConfig.draped()
@@ -128,14 +152,14 @@ def calibrate_fabric(
         digest = config_digest(config)
         if digest not in measured:
             done = run_trials(
-                fit_trials(config),
+                fit_trials(config, seeds),
                 run_trial,
                 out_dir / "evaluations",
                 jobs=jobs,
                 show_progress=False,
                 description="fit rows",
             )
-            measured[digest] = {(r["scenario"], r["object"]): r for r in done}
+            measured[digest] = mean_rows(done)
         return measured[digest]
 
     def evaluate(point: dict[str, Any]) -> float:
@@ -198,6 +222,7 @@ def calibration_report(calibration: FabricCalibration, command: str) -> str:
                 row[metric] = (
                     f"{fmt(ours, 4)} / {values[metric]:.3f} ({_ratio(ours, values[metric])})"
                 )
+            row["lost"] = f"{rows[key].get('lost', 0)}/{rows[key].get('seeds', 1)}"
             ratios = [rows[key].get(m) for m in METRICS]
             row["within 2x"] = all(
                 r is not None and 0.5 <= r / values[m] <= 2.0
@@ -223,7 +248,7 @@ def calibration_report(calibration: FabricCalibration, command: str) -> str:
             "",
             "## The fit rows: ours / paper (ratio)",
             "",
-            markdown_table(["row", "sheet", *METRICS, "within 2x"], fit_rows),
+            markdown_table(["row", "sheet", *METRICS, "lost", "within 2x"], fit_rows),
             "",
             "## Every point evaluated",
             "",

@@ -20,6 +20,9 @@ def calibrate(
         "runs/fabric-calibration"
     ),
     jobs: Annotated[int, typer.Option("--jobs", help="fit rows run in parallel")] = 1,
+    seeds: Annotated[
+        int, typer.Option("--seeds", help="placements per fit row (their mean is fitted)")
+    ] = 1,
     sweeps: Annotated[
         int, typer.Option("--sweeps", help="passes over the parameters (0: score the start)")
     ] = 1,
@@ -45,12 +48,12 @@ def calibrate(
     from mantagrid.errors import ConfigError
     from mantagrid.platform.fabric.config import FabricPlatformConfig, load_config
 
-    if jobs < 1 or sweeps < 0:
-        raise ConfigError("--jobs must be at least 1 and --sweeps at least 0")
+    if jobs < 1 or seeds < 1 or sweeps < 0:
+        raise ConfigError("--jobs and --seeds must be at least 1, --sweeps at least 0")
     base = load_config(config) if config is not None else FabricPlatformConfig.draped()
     if cells is not None:
         base = sheet_for(base, {"cells_per_module": cells})
-    parts = ["mantagrid fabric calibrate", f"--sweeps {sweeps}"]
+    parts = ["mantagrid fabric calibrate", f"--sweeps {sweeps}", f"--seeds {seeds}"]
     parts += [f"--cells {cells}"] if cells is not None else []
     parts += [f"--config {config}"] if config is not None else []
     parts += ["--quick"] if quick else []
@@ -59,7 +62,9 @@ def calibrate(
         if not no_progress:
             typer.echo(message, err=True)
 
-    result = calibrate_fabric(out, base, QUICK_SPACE if quick else SPACE, sweeps, jobs, progress)
+    result = calibrate_fabric(
+        out, base, QUICK_SPACE if quick else SPACE, sweeps, jobs, progress, seeds
+    )
     config_path, report = write_calibration(result, out, " ".join(parts))
     typer.echo(report.read_text())
     typer.echo(f"wrote {config_path}")
