@@ -4,8 +4,8 @@ its convergence in the mesh resolution.
 ``fabric-response``: a passive sphere's and puck's RMSE_xy on M2 against the amplitude of
 M0 tilting about its boundary with M2, on the taut sheet and the draped one (graded or a
 threshold?). ``fabric-convergence``: sag, the tilt that moves a resting object, the passive
-sphere's RMSE in the adjacent target-reaching scenario and the time of a timed pass at 4, 8
-and 16 cells per module, and the resolution chosen from them.
+sphere's RMSE in the adjacent target-reaching scenario and the time of a timed pass at 4, 8,
+12 and 16 cells per module, and the resolution chosen from them.
 """
 
 from mantagrid.experiments.fabric.convergence import CONVERGENCE

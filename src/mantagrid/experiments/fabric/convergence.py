@@ -1,4 +1,4 @@
-"""``fabric-convergence``: the draped sheet's measures at 4, 8 and 16 cells per module."""
+"""``fabric-convergence``: the draped sheet's measures at 4, 8, 12 and 16 cells per module."""
 
 from __future__ import annotations
 
@@ -20,29 +20,45 @@ from mantagrid.experiments.tables import fmt, markdown_table
 from mantagrid.experiments.trials import Trial
 from mantagrid.layout import Layout
 
-RESOLUTIONS = (4, 8, 16)
+RESOLUTIONS = (4, 8, 12, 16)
 QUICK_RESOLUTIONS = (4, 6)
 TOLERANCE = 0.10
 """A resolution is converged when every measure changes by under this at the next finer one."""
 
 
+ADJACENT_SEEDS = 3
+"""Placements of the adjacent target-reaching scenario averaged (one seed is noisy)."""
+
+
 def _adjacent_rmse(params: Mapping[str, Any], runs_dir: Path) -> dict[str, Any]:
     """The passive sphere's RMSE_xy in the adjacent target-reaching scenario, no
-    compensation (interference's ``target_adjacent``, one seed)."""
+    compensation (interference's ``target_adjacent``), averaged over ``ADJACENT_SEEDS``
+    placements (a lost sphere counts as the largest RMSE of the others)."""
     from mantagrid.experiments.interference.trial import run_trial
 
-    trial = Trial(
-        f"convergence-n{params['cells']}",
-        {
-            "scenario": "target_adjacent",
-            "strategy": "none",
-            "object": "sphere",
-            "fabric_config": sheet_config_mapping(params),
-        },
-        0,
-    )
-    row = run_trial(trial, runs_dir)
-    return {"value": row["rmse"], "unit": "m", "active_outcomes": row["active_outcomes"]}
+    rows = []
+    for seed in range(ADJACENT_SEEDS):
+        trial = Trial(
+            f"convergence-n{params['cells']}-s{seed}",
+            {
+                "scenario": "target_adjacent",
+                "strategy": "none",
+                "object": "sphere",
+                "fabric_config": sheet_config_mapping(params),
+            },
+            seed,
+        )
+        rows.append(run_trial(trial, runs_dir))
+    values = [r["rmse"] for r in rows]
+    measured = [v for v in values if v is not None]
+    worst = max(measured) if measured else None
+    filled = [worst if v is None else v for v in values]
+    return {
+        "value": None if worst is None else sum(filled) / len(filled),  # type: ignore[arg-type]
+        "unit": "m",
+        "per_seed": values,
+        "active_outcomes": [r["active_outcomes"] for r in rows],
+    }
 
 
 def _on_platform(
@@ -74,6 +90,8 @@ QUANTITIES: dict[str, tuple[str, Callable[[Mapping[str, Any], Path], dict[str, A
     "adjacent_rmse": ("passive sphere RMSE_xy, adjacent target reaching (m)", _adjacent_rmse),
 }
 QUICK_QUANTITIES = ("sag", "sag_sphere")
+MEASURE_VERSIONS = {"adjacent_rmse": f"seeds{ADJACENT_SEEDS}"}
+"""Stored rows of a measure made another way (fewer seeds) are stale."""
 
 
 def relative_change(coarse: float | None, fine: float | None) -> float | None:
@@ -117,7 +135,11 @@ class FabricConvergence:
                         f"n{cells}-{quantity}",
                         {**params, "quantity": quantity},
                         0,
-                        sheet_fingerprint(params),
+                        "+".join(
+                            p
+                            for p in (sheet_fingerprint(params), MEASURE_VERSIONS.get(quantity))
+                            if p
+                        ),
                     )
                 )
         return trials
