@@ -100,7 +100,7 @@ def test_objects_lists_the_catalogue() -> None:
         (("layout", "--point", "0.7,0"), "outside the 2x2 workspace"),
         (("layout", "--point", "1,2,3"), "bad point"),
         (("layout", "--point", "nan,0"), "finite"),
-        (("fabric", "calibrate", "--jobs", "0"), "--jobs must be at least 1"),
+        (("fabric", "calibrate", "--jobs", "0"), "--jobs and --seeds must be at least 1"),
         (("fabric", "calibrate", "--cells", "1"), "cells_per_module"),
         (("experiment", "interference", "--fabric-config", "nowhere.yaml"), "nowhere.yaml"),
     ],

@@ -20,8 +20,9 @@ from mantagrid.layout import Layout
 
 AMPLITUDES_M = (0.02, 0.04, 0.06, 0.08, 0.10)
 OBJECTS = ("sphere", "puck")
-SHEETS = (("taut", None), ("draped", None), ("draped", 16))
-"""The old sheet, the draped one at its default resolution, and at 16 cells per module."""
+SHEETS = (("taut", None), ("draped", 4), ("draped", None), ("draped", 16))
+"""The old sheet, the draped one at 4 cells per module (the calibration's), at its default
+resolution, and at 16."""
 QUICK_SHEETS = (("taut", None), ("draped", 4))
 QUICK_AMPLITUDES_M = (0.04, 0.08)
 
