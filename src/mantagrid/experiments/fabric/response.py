@@ -14,7 +14,7 @@ from mantagrid.experiments.fabric.sheets import (
 )
 from mantagrid.experiments.options import ExperimentOptions
 from mantagrid.experiments.protocol import ExperimentReport, ReportContext, experiment_command
-from mantagrid.experiments.tables import write_table
+from mantagrid.experiments.tables import markdown_table, write_table
 from mantagrid.experiments.trials import Trial
 from mantagrid.layout import Layout
 
@@ -69,7 +69,7 @@ class FabricResponse:
             "the object ended outside M2. The paper's hardware shows graded displacements "
             "(3 to 22 cm RMSE_xy in its Table II), not a threshold."
         )
-        md, csv_path, table = write_table(
+        md, csv_path, _ = write_table(
             context.out_dir,
             "response",
             columns,
@@ -79,7 +79,29 @@ class FabricResponse:
             command=context.command,
         )
         figure = response_figure(rows, context.out_dir / "response.png")
-        return ExperimentReport(self.name, table, [md, csv_path, figure], notes)
+        pivot = response_pivot(rows)
+        md.write_text(md.read_text() + "\n## RMSE_xy (mm) against the amplitude\n\n" + pivot + "\n")
+        return ExperimentReport(self.name, pivot, [md, csv_path, figure], notes)
+
+
+def response_pivot(rows: list[dict[str, Any]]) -> str:
+    """RMSE_xy in mm: one line per object and sheet, one column per amplitude (``lost``
+    where the object left the platform, ``(left M2)`` where it ended outside M2)."""
+    amplitudes = sorted({float(r["amplitude_m"]) for r in rows})
+    columns = ["object, sheet", *(f"a = {a:.2f} m" for a in amplitudes)]
+    lines = []
+    for obj, label in sorted({(str(r["object"]), str(r["label"])) for r in rows}):
+        line: dict[str, Any] = {"object, sheet": f"{obj}, {label}"}
+        for r in rows:
+            if r["object"] == obj and r["label"] == label:
+                cell = f"{1000 * float(r['rmse']):.1f}"
+                if r.get("lost"):
+                    cell += " (lost)"
+                elif r.get("left_module"):
+                    cell += " (left M2)"
+                line[f"a = {float(r['amplitude_m']):.2f} m"] = cell
+        lines.append(line)
+    return markdown_table(columns, lines)
 
 
 RESPONSE = FabricResponse()
