@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import yaml
 
 from mantagrid.experiments.options import ExperimentOptions
@@ -13,6 +14,7 @@ from mantagrid.experiments.trials import Trial, on_backend, trial_backend_option
 TRIALS = [Trial("a", {"object": "sphere"}, 0, "def")]
 
 
+@pytest.mark.sim  # the fabric config's fingerprint imports the backend
 def test_the_default_sheet_keeps_the_keys_and_the_draped_one_is_kept_apart() -> None:
     (taut,) = on_backend(TRIALS, "fabric", "taut")
     (draped,) = on_backend(TRIALS, "fabric", "draped")
@@ -21,6 +23,7 @@ def test_the_default_sheet_keeps_the_keys_and_the_draped_one_is_kept_apart() -> 
     assert taut.definition != draped.definition  # other physics: stored rows run again
 
 
+@pytest.mark.sim
 def test_a_fabric_config_file_goes_into_the_params_and_its_hash_into_key_and_definition(
     tmp_path: Path,
 ) -> None:

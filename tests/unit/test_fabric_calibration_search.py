@@ -53,6 +53,7 @@ def test_coordinate_search_keeps_the_start_when_nothing_is_better() -> None:
     assert result.best == {"a": 0.5} and len(result.history) == 3
 
 
+@pytest.mark.sim  # imports the fabric backend's config
 def test_fit_rows_are_averaged_over_seeds_and_a_lost_seed_counts_as_the_worst() -> None:
     from mantagrid.calibration.fabric import FIT_ROWS, mean_rows
 
@@ -65,3 +66,21 @@ def test_fit_rows_are_averaged_over_seeds_and_a_lost_seed_counts_as_the_worst() 
     assert means[first]["rmse"] == pytest.approx((0.1 + 0.3 + 0.3) / 3)
     assert means[first]["lost"] == 1 and means[first]["seeds"] == 3
     assert means[second]["rmse"] is None and means[second]["lost"] == 1
+
+
+@pytest.mark.sim
+def test_the_shipped_calibration_is_a_draped_sheet_within_the_fitted_ranges() -> None:
+    from importlib import resources
+
+    import yaml
+
+    from mantagrid.calibration.fabric import FIT_ROWS, SPACE
+    from mantagrid.platform.fabric.config import load_config
+
+    path = resources.files("mantagrid").joinpath("data/fabric-calibration-2x2.yaml")
+    config = load_config(str(path))
+    assert config.fabric.kind == "draped"
+    for parameter in SPACE:  # every fitted value is one the search may choose
+        assert getattr(config.fabric, parameter.name) in parameter.candidates
+    provenance = yaml.safe_load(path.read_text())["provenance"]
+    assert [(r["scenario"], r["object"]) for r in provenance["rows"]] == list(FIT_ROWS)

@@ -59,7 +59,8 @@ PROTOCOL = (
     "interference scenarios target_adjacent and target_diagonal on 2x2: the active sphere on "
     "M0 tours (0, -0.1), (0, 0), (0.1, 0), (0, 0) m from M0's centre with the closed-loop "
     "position controller (at most 30 s); the passive sphere or puck starts at the centre of "
-    "M2 or M3 (seed-0 placement jitter); no compensation; one seed per row"
+    "M2 or M3 with the placement jitter of seeds 0 to N-1 (--seeds N; the mean of the "
+    "seeds' metrics is fitted); no compensation"
 )
 QUICK_SPACE = (Parameter("slack_ratio", (1.2, 1.3), "cloth per pitch"),)
 
