@@ -101,8 +101,14 @@ def test_objects_lists_the_catalogue() -> None:
         (("layout", "--point", "1,2,3"), "bad point"),
         (("layout", "--point", "nan,0"), "finite"),
         (("fabric", "calibrate", "--jobs", "0"), "--jobs and --seeds must be at least 1"),
-        (("fabric", "calibrate", "--cells", "1"), "cells_per_module"),
-        (("experiment", "interference", "--fabric-config", "nowhere.yaml"), "nowhere.yaml"),
+        pytest.param(
+            ("fabric", "calibrate", "--cells", "1"), "cells_per_module", marks=pytest.mark.sim
+        ),
+        pytest.param(
+            ("experiment", "interference", "--fabric-config", "nowhere.yaml"),
+            "nowhere.yaml",
+            marks=pytest.mark.sim,
+        ),
     ],
 )
 def test_bad_input_gives_one_line_error(args: tuple[str, ...], needle: str) -> None:

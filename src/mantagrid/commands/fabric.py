@@ -38,6 +38,10 @@ def calibrate(
     no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
 ) -> None:
     """Fit the draped sheet to the paper's hardware (Table II, target reaching)."""
+    from mantagrid.errors import ConfigError
+
+    if jobs < 1 or seeds < 1 or sweeps < 0:
+        raise ConfigError("--jobs and --seeds must be at least 1, --sweeps at least 0")
     from mantagrid.calibration.fabric import (
         QUICK_SPACE,
         SPACE,
@@ -45,11 +49,8 @@ def calibrate(
         sheet_for,
         write_calibration,
     )
-    from mantagrid.errors import ConfigError
     from mantagrid.platform.fabric.config import FabricPlatformConfig, load_config
 
-    if jobs < 1 or seeds < 1 or sweeps < 0:
-        raise ConfigError("--jobs and --seeds must be at least 1, --sweeps at least 0")
     base = load_config(config) if config is not None else FabricPlatformConfig.draped()
     if cells is not None:
         base = sheet_for(base, {"cells_per_module": cells})
