@@ -47,7 +47,8 @@ def test_surface_passes_through_every_actuator_top(layout: Layout, seed: int) ->
     xy = np.asarray(layout.actuator_positions)
     z, on_sheet = shape.height(xy[:, 0], xy[:, 1], heights)
     assert on_sheet.all()
-    np.testing.assert_allclose(z, heights, atol=1e-12)
+    # to a nanometre: a height near zero carries round-off of the others, so no relative test
+    np.testing.assert_allclose(z, heights, rtol=0.0, atol=1e-9)
 
 
 @settings(max_examples=40, deadline=None)
