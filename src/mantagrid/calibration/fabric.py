@@ -19,8 +19,6 @@ Everything else in the paper is held out: run the experiments on the fitted shee
 from __future__ import annotations
 
 import datetime as dt
-import hashlib
-import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +36,7 @@ from mantagrid.configuration import validate
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.runner import run_trials
 from mantagrid.experiments.tables import fmt, markdown_table
-from mantagrid.experiments.trials import Trial
+from mantagrid.experiments.trials import Trial, config_digest
 from mantagrid.platform.fabric.config import DrapedSheet, FabricPlatformConfig
 
 FIT_ROWS = (
@@ -79,15 +77,10 @@ def sheet_for(base: FabricPlatformConfig, point: Mapping[str, Any]) -> FabricPla
     return base.model_copy(update={"fabric": updated})
 
 
-def config_digest(config: FabricPlatformConfig) -> str:
-    text = json.dumps(config.model_dump(mode="json"), sort_keys=True)
-    return hashlib.sha1(text.encode()).hexdigest()[:10]
-
-
 def fit_trials(config: FabricPlatformConfig, seeds: int = 1) -> list[Trial]:
     """The four fit rows on ``config``, as interference trials, ``seeds`` placements each."""
     data = config.model_dump(mode="json")
-    digest = config_digest(config)
+    digest = config_digest(data)
     return [
         Trial(
             f"{digest}-{scenario}-{obj}" + (f"-s{seed}" if seed else ""),
@@ -150,7 +143,7 @@ def calibrate_fabric(
 
     def rows_for(point: Mapping[str, Any]) -> dict[tuple[str, str], dict[str, Any]]:
         config = sheet_for(base, point)
-        digest = config_digest(config)
+        digest = config_digest(config.model_dump(mode="json"))
         if digest not in measured:
             done = run_trials(
                 fit_trials(config, seeds),

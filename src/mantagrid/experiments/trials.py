@@ -44,6 +44,11 @@ def platform_fingerprint(backend: str, fabric: str = DEFAULT_FABRIC) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:10]
 
 
+def config_digest(data: Mapping[str, Any]) -> str:
+    """A short hash of a config given as plain data (keys sorted), to key and define rows."""
+    return hashlib.sha1(json.dumps(data, sort_keys=True).encode()).hexdigest()[:10]
+
+
 def _joined(*parts: str) -> str:
     return "+".join(p for p in parts if p)
 
@@ -66,7 +71,7 @@ def on_backend(
         from mantagrid.platform.fabric.config import load_config
 
         data = load_config(fabric_config).model_dump(mode="json")
-        digest = hashlib.sha1(json.dumps(data, sort_keys=True).encode()).hexdigest()[:10]
+        digest = config_digest(data)
         trials = [
             Trial(
                 f"cfg-{digest}-{t.key}",
