@@ -66,29 +66,32 @@ def _run(
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
     from mantagrid.platform.registry import create_platform
-    from mantagrid.runtime.reach import ReachConfig, ReachTask, SuccessCriteria
+    from mantagrid.runtime.reach import ReachTask
     from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
+    from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
 
     layout = Layout.from_grid(grid)
     spec = resolve_object(obj)
     start_xy, target_xy = _task_points(layout, start, target, default_target)
-    reach_config = ReachConfig(
-        mode=mode,
-        direction=direction,
-        timeout_s=timeout_s,
-        success=SuccessCriteria(threshold_m=threshold_m),
-    )
-    options = ReachJobOptions(
-        task=ReachTask(spec, start_xy, target_xy),
-        config=reach_config,
-        seed=seed,
-        runs_dir=runs_dir,
-        name=f"{name}-{spec.name}",
-        video=video,
-        show_progress=not as_json,
-    )
+    requested: dict[str, Any] = {
+        "mode": mode,
+        "direction": direction,
+        "timeout_s": timeout_s,
+        "success": {"threshold_m": threshold_m},
+    }
+    tuned_reach_config(None, **requested)  # bad input fails before a backend is built
     platform = create_platform(backend, layout, backend_options(config, fabric))
     with platform:
+        reach_config = tuned_reach_config(platform_sheet(platform), **requested)
+        options = ReachJobOptions(
+            task=ReachTask(spec, start_xy, target_xy),
+            config=reach_config,
+            seed=seed,
+            runs_dir=runs_dir,
+            name=f"{name}-{spec.name}",
+            video=video,
+            show_progress=not as_json,
+        )
         render = getattr(platform, "render", None) if video else None
         result, run_dir = run_reach_job(platform, options, render=render)
     if as_json:

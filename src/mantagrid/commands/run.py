@@ -43,23 +43,23 @@ def register(app: typer.Typer) -> None:
         from mantagrid.planning import SeparationPolicy
         from mantagrid.platform.registry import create_platform
         from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
-        from mantagrid.runtime.reach import ReachConfig
         from mantagrid.runtime.task_file import load_tasks
+        from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
 
         layout = Layout.from_grid(grid)
         object_tasks = load_tasks(tasks, layout)
         SeparationPolicy.parse(policy)  # a bad policy fails before the platform is built
-        reach_config = ReachConfig(mode=mode, timeout_s=timeout_s)
-        options = MultiJobOptions(
-            tasks=object_tasks,
-            config=reach_config,
-            policy=policy,
-            seed=seed,
-            runs_dir=runs_dir,
-            name=f"run-{len(object_tasks)}-objects",
-            show_progress=not as_json,
-        )
+        tuned_reach_config(None, mode=mode, timeout_s=timeout_s)  # fails before a backend
         with create_platform(backend, layout, backend_options(config, fabric)) as platform:
+            options = MultiJobOptions(
+                tasks=object_tasks,
+                config=tuned_reach_config(platform_sheet(platform), mode=mode, timeout_s=timeout_s),
+                policy=policy,
+                seed=seed,
+                runs_dir=runs_dir,
+                name=f"run-{len(object_tasks)}-objects",
+                show_progress=not as_json,
+            )
             result, run_dir = run_multi_job(platform, options)
         report: list[dict[str, Any]] = [
             {

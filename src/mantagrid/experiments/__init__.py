@@ -28,6 +28,7 @@ EXPERIMENTS: dict[str, str] = {
     "surface-validation": "mantagrid.experiments.surface_validation:EXPERIMENT",
     "fabric-response": "mantagrid.experiments.fabric:RESPONSE",
     "fabric-convergence": "mantagrid.experiments.fabric:CONVERGENCE",
+    "passing-schedules": "mantagrid.experiments.schedules:EXPERIMENT",
 }
 
 

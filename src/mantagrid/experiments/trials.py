@@ -58,12 +58,26 @@ def on_backend(
     backend: str,
     fabric: str = DEFAULT_FABRIC,
     fabric_config: Path | None = None,
+    *,
+    tuned: bool = False,
 ) -> list[Trial]:
     """The trials to run on ``backend`` (with the ``fabric`` sheet, or the whole fabric
     config in the YAML file ``fabric_config``): the key gets the backend's name in front
     (``draped-`` for the draped sheet, ``cfg-<hash>-`` for a config file), the params a
     ``backend`` (a ``fabric``, a ``fabric_config`` mapping), the definition the physics'
-    fingerprint."""
+    fingerprint (and, where ``tuned``, the hash of the sheet's control tuning: for
+    experiments whose trials run the reach executor)."""
+    out = _on_backend(trials, backend, fabric, fabric_config)
+    if not tuned:
+        return out
+    return [
+        Trial(t.key, t.params, t.seed, _joined(t.definition, tuning_digest(t.params))) for t in out
+    ]
+
+
+def _on_backend(
+    trials: list[Trial], backend: str, fabric: str, fabric_config: Path | None
+) -> list[Trial]:
     prefix, extra = "", {}
     if backend not in (DEFAULT_BACKEND, "sim"):
         prefix, extra = f"{backend}-", {"backend": backend}
@@ -89,6 +103,35 @@ def on_backend(
         Trial(f"{prefix}{t.key}", {**t.params, **extra}, t.seed, _joined(t.definition, physics))
         for t in trials
     ]
+
+
+def sheet_of(params: Mapping[str, Any]) -> str | None:
+    """The sheet kind trial params run on (``taut``, ``draped``), None off the fabric."""
+    if str(params.get("backend", DEFAULT_BACKEND)) not in (DEFAULT_BACKEND, "sim"):
+        return None
+    config = params.get("fabric_config")
+    if isinstance(config, Mapping):
+        fabric = config.get("fabric")
+        kind = fabric.get("kind") if isinstance(fabric, Mapping) else None
+        return str(kind) if kind is not None else "taut"
+    return str(params.get("fabric", DEFAULT_FABRIC))
+
+
+def trial_reach_config(trial: Trial, **overrides: Any) -> Any:
+    """The reach config of a trial: its sheet's control tuning (``runtime.tuning``), then
+    ``overrides`` (for instance ``mode``) over it."""
+    from mantagrid.runtime.tuning import tuned_reach_config
+
+    return tuned_reach_config(sheet_of(trial.params), **overrides)
+
+
+def tuning_digest(params: Mapping[str, Any]) -> str:
+    """A hash of the control tuning trial params run with ('' for the code's defaults), so
+    that rows made with another tuning run again."""
+    from mantagrid.runtime.tuning import sheet_tuning
+
+    tuning = sheet_tuning(sheet_of(params))
+    return config_digest(tuning) if tuning else ""
 
 
 def trial_backend(trial: Trial) -> str:

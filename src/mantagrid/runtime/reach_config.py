@@ -8,8 +8,14 @@ from typing import Any, Literal
 from pydantic import Field
 
 from mantagrid.configuration import ConfigModel
-from mantagrid.control.passing import PassDirection, PassingSchedule, RetryPolicy
+from mantagrid.control.passing import (
+    PassDirection,
+    PassingSchedule,
+    RetryPolicy,
+    timed_schedule_for,
+)
 from mantagrid.control.position import PositionGains
+from mantagrid.control.position import gains_for as default_gains_for
 from mantagrid.objects import ObjectSpec
 
 PassMode = Literal["timed", "closed-loop"]
@@ -104,10 +110,32 @@ class ReachConfig(ConfigModel):
     )
     retry: RetryPolicy = RetryPolicy()
     gains: PositionGains | None = Field(None, description="default: the object class's")
+    schedules: dict[str, PassingSchedule] = Field(
+        default_factory=dict,
+        description="timed schedules by object name, over control.passing.TIMED_SCHEDULES "
+        "(a sheet's tuning, runtime.tuning); ``schedule`` still wins",
+    )
+    object_gains: dict[str, PositionGains] = Field(
+        default_factory=dict,
+        description="position gains by object name, over control.position.DEFAULT_GAINS "
+        "(a sheet's tuning); ``gains`` still wins",
+    )
     closed_loop: ClosedLoopConfig = ClosedLoopConfig()
     lane: LaneConfig = LaneConfig()
     stale_wait_s: float = Field(2.0, gt=0.0, description="no valid pose this long: give up")
     max_replans: int = Field(3, ge=0, le=20)
+
+    def gains_for(self, object_name: str) -> PositionGains:
+        """The position gains an object gets: ``gains``, its ``object_gains``, the default."""
+        if self.gains is not None:
+            return self.gains
+        return self.object_gains.get(object_name) or default_gains_for(object_name)
+
+    def schedule_for(self, object_name: str) -> PassingSchedule:
+        """The first timed schedule an object gets: ``schedule``, ``schedules``, the default."""
+        if self.schedule is not None:
+            return self.schedule
+        return self.schedules.get(object_name) or timed_schedule_for(object_name)
 
     @property
     def threshold_m(self) -> float:

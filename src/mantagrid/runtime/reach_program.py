@@ -43,9 +43,8 @@ from mantagrid.control.passing import (
     PassingSchedule,
     directional_passing_commands,
     retry_schedules,
-    timed_schedule_for,
 )
-from mantagrid.control.position import PositionController, gains_for
+from mantagrid.control.position import PositionController
 from mantagrid.events import Event
 from mantagrid.layout import Layout
 from mantagrid.planning.routes import ManhattanRouter, ModuleRouter
@@ -95,8 +94,8 @@ class ReachProgram:
         self.name = task.obj.name
         self.target_module = layout.module_of(*task.target)  # raises outside the workspace
         layout.module_of(*task.start)
-        self.gains = self.config.gains or gains_for(task.obj.name)
-        self.schedule = self.config.schedule or timed_schedule_for(task.obj.name)
+        self.gains = self.config.gains_for(task.obj.name)
+        self.schedule = self.config.schedule_for(task.obj.name)
         self.events: list[Event] = []
         self.visited: list[int] = []
         self.transfers = 0

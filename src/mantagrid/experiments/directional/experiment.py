@@ -17,9 +17,9 @@ from mantagrid.experiments.trials import (
     on_backend,
     trial_backend,
     trial_backend_options,
+    trial_reach_config,
 )
 from mantagrid.layout import Layout
-from mantagrid.runtime.reach import ReachConfig
 
 OBJECTS = ("sphere", "cube", "egg")
 DIRECTIONS = ("center", "left", "right")
@@ -62,6 +62,7 @@ class Directional:
             options.backend,
             options.fabric,
             options.fabric_config,
+            tuned=True,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -73,7 +74,9 @@ class Directional:
             object_name=trial.params["object"],
             start=layout.module_center(0),
             targets=targets,
-            config=ReachConfig(mode=trial.params["mode"], direction=trial.params["direction"]),
+            config=trial_reach_config(
+                trial, mode=trial.params["mode"], direction=trial.params["direction"]
+            ),
             seed=trial.seed,
             runs_dir=runs_dir,
             name=f"{self.name}-{trial.key}",

@@ -14,10 +14,10 @@ from mantagrid.experiments.trials import (
     Trial,
     on_backend,
     trial_platform,
+    trial_reach_config,
 )
 from mantagrid.layout import Layout
 from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
-from mantagrid.runtime.reach import ReachConfig
 
 OBJECT_COLUMNS = [
     "case",
@@ -85,13 +85,14 @@ class MultiObject:
             options.backend,
             options.fabric,
             options.fabric_config,
+            tuned=True,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         grid, tasks = case_tasks(trial.params["case"])
         options = MultiJobOptions(
             tasks=tasks,
-            config=ReachConfig(mode=trial.params["mode"], timeout_s=150.0),
+            config=trial_reach_config(trial, mode=trial.params["mode"], timeout_s=150.0),
             seed=trial.seed,
             runs_dir=runs_dir,
             name=f"{self.name}-{trial.key}",

@@ -19,9 +19,9 @@ from mantagrid.experiments.trials import (
     on_backend,
     trial_backend,
     trial_backend_options,
+    trial_reach_config,
 )
 from mantagrid.layout import Layout
-from mantagrid.runtime.reach import ReachConfig
 
 OBJECTS = ("apple", "sphere", "dice", "puck", "cylinder", "cube")
 TRIALS = 3
@@ -52,6 +52,7 @@ class Passing:
             options.backend,
             options.fabric,
             options.fabric_config,
+            tuned=True,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -63,7 +64,7 @@ class Passing:
             object_name=obj,
             start=m0,
             targets=[m2, m0],
-            config=ReachConfig(mode=mode),
+            config=trial_reach_config(trial, mode=mode),
             seed=trial.seed,
             runs_dir=runs_dir,
             name=f"{self.name}-{trial.key}",

@@ -16,9 +16,9 @@ from mantagrid.experiments.trials import (
     on_backend,
     trial_backend,
     trial_backend_options,
+    trial_reach_config,
 )
 from mantagrid.layout import Layout
-from mantagrid.runtime.reach import ReachConfig
 
 OBJECTS = ("sphere", "cube", "puck", "apple", "cylinder", "egg", "dice")
 TASKS: dict[str, tuple[tuple[float, float], tuple[float, float]]] = {
@@ -99,7 +99,7 @@ class TargetReaching:
             for mode in modes
             for obj in objects
         ]
-        return on_backend(out, options.backend, options.fabric, options.fabric_config)
+        return on_backend(out, options.backend, options.fabric, options.fabric_config, tuned=True)
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         grid, mode, obj = trial.params["grid"], trial.params["mode"], trial.params["object"]
@@ -109,7 +109,7 @@ class TargetReaching:
             object_name=obj,
             start=start,
             targets=[target],
-            config=ReachConfig(mode=mode),
+            config=trial_reach_config(trial, mode=mode),
             seed=trial.seed,
             runs_dir=runs_dir,
             name=f"{self.name}-{trial.key}",

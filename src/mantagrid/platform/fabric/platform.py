@@ -50,6 +50,11 @@ class FabricPlatform(MujocoPlatform):
             self._built = build_model(self.layout, self.config, ())
         return self._built
 
+    @property
+    def sheet(self) -> str:
+        """The sheet's kind (``taut``, ``draped``): which control tuning it wants."""
+        return str(self.config.fabric.kind)
+
     def describe(self) -> dict[str, Any]:
         info = super().describe()
         info["fabric"] = self.config.model_dump()
