@@ -7,11 +7,14 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mantagrid.experiments.options import DEFAULT_BACKEND, DEFAULT_FABRIC
 from mantagrid.layout import Layout
 from mantagrid.platform.base import Platform
+
+if TYPE_CHECKING:
+    from mantagrid.runtime.reach_config import ReachConfig
 
 
 @dataclass(frozen=True)
@@ -117,7 +120,7 @@ def sheet_of(params: Mapping[str, Any]) -> str | None:
     return str(params.get("fabric", DEFAULT_FABRIC))
 
 
-def trial_reach_config(trial: Trial, **overrides: Any) -> Any:
+def trial_reach_config(trial: Trial, **overrides: Any) -> ReachConfig:
     """The reach config of a trial: its sheet's control tuning (``runtime.tuning``), then
     ``overrides`` (for instance ``mode``) over it."""
     from mantagrid.runtime.tuning import tuned_reach_config
