@@ -81,10 +81,10 @@ class PassingSchedules:
                 obs = platform.apply(level)
             t0 = obs.time_s
             slope = passing_commands(layout, src, dst, schedule.h_raise_m)
-            steps = max(1, int(round(schedule.t_raise_s / period)))
-            steps += max(1, int(round(schedule.t_settle_s / period)))
-            for k in range(steps):
-                obs = platform.apply(slope if k < round(schedule.t_raise_s / period) else level)
+            raise_steps = max(1, int(round(schedule.t_raise_s / period)))
+            settle_steps = max(1, int(round(schedule.t_settle_s / period)))
+            for k in range(raise_steps + settle_steps):
+                obs = platform.apply(slope if k < raise_steps else level)
                 events += [e.kind for e in obs.events]
                 pose = obs.objects[spec.name]
                 if crossed_at is None and pose.valid and layout.module_at(*pose.xy) == dst:
