@@ -98,7 +98,8 @@ def plane_heights(
     """Heights ``z_i`` of the plane at the corner points (module frame), paper eq. (3)."""
     n_x, n_y, n_z = plane_normal(theta_zx, theta_zy)
     xy = np.asarray(corners_xy, dtype=float).reshape(-1, 2)
-    return (z0_m * n_z - n_x * xy[:, 0] - n_y * xy[:, 1]) / n_z
+    heights = (z0_m * n_z - n_x * xy[:, 0] - n_y * xy[:, 1]) / n_z
+    return np.asarray(heights, dtype=np.float64)
 
 
 def tilt_commands(

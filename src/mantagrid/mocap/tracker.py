@@ -101,7 +101,7 @@ class MocapCalibration(ConfigModel):
         norm = float(np.linalg.norm(out))
         if not (math.isfinite(norm) and norm > 1e-12):
             return np.array([1.0, 0.0, 0.0, 0.0])
-        return out / norm
+        return np.asarray(out / norm, dtype=np.float64)
 
 
 def _ipv4(value: str) -> str:
