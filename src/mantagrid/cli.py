@@ -1,11 +1,15 @@
 """The ``mantagrid`` command.
 
 Every error mantagrid raises on purpose is printed as one line (``error: ...``) with exit
-status 2; nothing prints a traceback for bad input.
+status 2; nothing prints a traceback for bad input. Ctrl-C, SIGTERM and SIGHUP stop a
+command the same way (:mod:`mantagrid.interrupts`): run folders are closed as
+``interrupted: <signal>`` with everything recorded so far, and the exit status is
+128 + the signal number.
 """
 
 from __future__ import annotations
 
+import signal
 import sys
 from typing import Annotated
 
@@ -20,6 +24,13 @@ from mantagrid.commands.common import (
     print_json,
 )
 from mantagrid.errors import MantagridError
+from mantagrid.interrupts import (
+    exit_status,
+    received_signal,
+    signal_name,
+    signal_of,
+    stop_on_signals,
+)
 
 app = typer.Typer(
     name="mantagrid",
@@ -108,13 +119,29 @@ def objects(as_json: JsonOption = False) -> None:
 register_all(app)
 
 
+TYPER_INTERRUPT_STATUS = 130
+"""The status Typer exits with when a ``KeyboardInterrupt`` ends a command."""
+
+
 def main() -> None:
-    """Console entry point: one-line errors, no tracebacks for bad input."""
-    try:
-        app()  # standalone: usage errors print their own message and exit
-    except MantagridError as err:
-        typer.echo(f"error: {err}", err=True)
-        sys.exit(2)
+    """Console entry point: one-line errors, no tracebacks for bad input; signals stop the
+    command as Ctrl-C does and exit with 128 + the signal number."""
+    with stop_on_signals():
+        try:
+            app()  # standalone: usage errors print their own message and exit
+        except MantagridError as err:
+            typer.echo(f"error: {err}", err=True)
+            sys.exit(2)
+        except KeyboardInterrupt as exc:  # stopped outside a command's body
+            typer.echo(f"interrupted by {signal_name(signal_of(exc))}", err=True)
+            sys.exit(exit_status(exc))
+        except SystemExit as done:
+            if done.code != TYPER_INTERRUPT_STATUS:
+                raise
+            # Typer turns any KeyboardInterrupt into status 130; say which signal it was
+            signum = received_signal() or int(signal.SIGINT)
+            typer.echo(f"interrupted by {signal_name(signum)}", err=True)
+            sys.exit(128 + signum)
 
 
 if __name__ == "__main__":

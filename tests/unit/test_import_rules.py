@@ -17,6 +17,7 @@ RANKS = {
     "mantagrid": 0,
     "mantagrid.errors": 0,
     "mantagrid.events": 0,
+    "mantagrid.interrupts": 0,
     "mantagrid.configuration": 0,
     "mantagrid.layout": 1,
     "mantagrid.cloth": 2,

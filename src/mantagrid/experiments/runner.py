@@ -9,6 +9,7 @@ are written through a temporary file, so a row on disk is always complete.
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -19,10 +20,14 @@ from mantagrid.errors import ExperimentError
 from mantagrid.experiments.options import ExperimentOptions
 from mantagrid.experiments.protocol import Experiment, ExperimentReport, ReportContext
 from mantagrid.experiments.trials import Trial
+from mantagrid.interrupts import stop_on_signals
 from mantagrid.progress import CountProgress, NullProgress
 
 TrialFunction = Callable[[Trial, Path], dict[str, Any]]
 """``fn(trial, runs_dir) -> row``; picklable (it may run in a worker process)."""
+
+WORKER_STOP_TIMEOUT_S = 30.0
+"""How long an interrupted sweep waits for a worker to end its trial before killing it."""
 
 
 def row_path(out_dir: Path, key: str) -> Path:
@@ -49,6 +54,24 @@ def _run_one(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, Any]:
     tmp.write_text(json.dumps(row, indent=1, default=_json_default))
     os.replace(tmp, path)
     return row
+
+
+_worker_stop: Any = None
+"""In a worker process: the sweep's stop event (set when the sweep is interrupted)."""
+
+
+def _init_worker(stop: Any) -> None:
+    global _worker_stop
+    _worker_stop = stop
+
+
+def _run_in_worker(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, Any]:
+    """:func:`_run_one` in a worker: not at all once the sweep is stopping (a trial already
+    handed to the worker's queue), and interruptible by SIGTERM like the parent."""
+    if _worker_stop is not None and _worker_stop.is_set():
+        raise ExperimentError(f"trial {trial.key} not started: the sweep was interrupted")
+    with stop_on_signals():
+        return _run_one(fn, trial, out_dir)
 
 
 def _stored(out_dir: Path, trial: Trial) -> dict[str, Any] | None:
@@ -97,13 +120,41 @@ def run_trials(
                 rows[trial.key] = _run_one(fn, trial, out_dir)
                 progress.advance(trial.key)
         else:
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                futures = {pool.submit(_run_one, fn, t, out_dir): t for t in todo}
+            context = multiprocessing.get_context()
+            stop = context.Event()
+            pool = ProcessPoolExecutor(
+                max_workers=jobs, mp_context=context, initializer=_init_worker, initargs=(stop,)
+            )
+            try:
+                futures = {pool.submit(_run_in_worker, fn, t, out_dir): t for t in todo}
                 for future in as_completed(futures):
                     trial = futures[future]
                     rows[trial.key] = future.result()
                     progress.advance(trial.key)
+            except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP (mantagrid.interrupts)
+                stop.set()  # before the workers are told: none starts another trial
+                _stop_workers(pool)
+                raise
+            finally:
+                pool.shutdown(wait=True)
     return [rows[k] for k in keys]
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Stop an interrupted sweep at once: drop the queued trials and
+    send the running workers SIGTERM, which ends their trials as interrupted (their run
+    folders are closed and marked so; their rows are not stored, so a resume re-runs them),
+    and wait for them (at most :data:`WORKER_STOP_TIMEOUT_S` each, then SIGKILL).
+    Without this, leaving the pool would wait for every queued trial to run."""
+    workers = list((pool._processes or {}).values())  # shutdown forgets them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in workers:
+        if process.is_alive():
+            process.terminate()
+    for process in workers:  # let each close its run folder, but not forever
+        process.join(WORKER_STOP_TIMEOUT_S)
+        if process.is_alive():
+            process.kill()
 
 
 def run_experiment(experiment: Experiment, options: ExperimentOptions) -> ExperimentReport:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 from collections.abc import Mapping
 from pathlib import Path, PurePath
@@ -27,6 +28,7 @@ from types import TracebackType
 from typing import Any
 
 from mantagrid.errors import RunFolderError
+from mantagrid.interrupts import interrupted_status
 from mantagrid.recording.event_log import EVENTS_FILE, EventLog
 from mantagrid.recording.metadata import environment_metadata, utc_now
 from mantagrid.recording.plain import dump_yaml, dumps, one_line, run_path, to_plain, write_atomic
@@ -41,6 +43,8 @@ from mantagrid.recording.trajectory import (
 CONFIG_FILE = "config.yaml"
 METADATA_FILE = "metadata.json"
 SUMMARY_FILE = "summary.json"
+
+log = logging.getLogger(__name__)
 
 
 def _claim(folder: Path) -> None:
@@ -122,7 +126,8 @@ class RunFolder:
 
     @property
     def status(self) -> str:
-        """``"running"``, ``"completed"`` or ``"failed: <message>"``."""
+        """``"running"``, ``"completed"``, ``"failed: <message>"`` or ``"interrupted: SIGTERM"``
+        (the signal that stopped the run; SIGINT for Ctrl-C)."""
         return self._status
 
     @property
@@ -197,6 +202,12 @@ class RunFolder:
     ) -> None:
         if exc is None:
             self.close()
+            return
+        if isinstance(exc, KeyboardInterrupt):  # Ctrl-C, or SIGTERM/SIGHUP (interrupts)
+            status = interrupted_status(exc)
+            with contextlib.suppress(Exception):
+                self.close(status)
+            log.warning("run folder %s kept, marked %r", self.path, status)
             return
         message = one_line(str(exc))
         name = type(exc).__name__

@@ -12,6 +12,7 @@ from mantagrid.platform.base import Platform
 from mantagrid.plotting import plot_top_view
 from mantagrid.progress import EpisodeProgress, NullProgress
 from mantagrid.recording import RunFolder, RunRecorder, object_track, read_trajectory
+from mantagrid.runtime.figures import draw_figures
 from mantagrid.runtime.parallel import MultiResult, ObjectTask, run_parallel
 from mantagrid.runtime.reach import ReachConfig
 
@@ -71,18 +72,28 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
             "objects": result.to_list(),
         }
         w.write_summary(summary)
-        table = read_trajectory(w.path)
-        tracks = {t.name: object_track(table, t.name)[:, :2] for t in options.tasks}
-        verdicts = ", ".join(
-            f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()
-        )
-        plot_top_view(
-            platform.layout,
-            tracks,
-            w.path / "trajectory.png",
-            starts={t.name: t.start for t in options.tasks},
-            targets={t.name: t.target for t in options.tasks if not t.parked},
-            threshold_m=options.config.threshold_m,
-            title=f"{len(options.tasks)} objects: {verdicts}"[:90],
-        )
+        failed = draw_figures(lambda: _figure(w.path, platform, options, result), w.path)
+        if failed is not None:
+            with contextlib.suppress(Exception):  # the disk may be what failed
+                w.write_summary({**summary, "figures": failed})
     return result, w.path
+
+
+def _figure(
+    run_dir: Path, platform: Platform, options: MultiJobOptions, result: MultiResult
+) -> None:
+    """``trajectory.png``: every object's track, start and target."""
+    table = read_trajectory(run_dir)
+    tracks = {t.name: object_track(table, t.name)[:, :2] for t in options.tasks}
+    verdicts = ", ".join(
+        f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()
+    )
+    plot_top_view(
+        platform.layout,
+        tracks,
+        run_dir / "trajectory.png",
+        starts={t.name: t.start for t in options.tasks},
+        targets={t.name: t.target for t in options.tasks if not t.parked},
+        threshold_m=options.config.threshold_m,
+        title=f"{len(options.tasks)} objects: {verdicts}"[:90],
+    )

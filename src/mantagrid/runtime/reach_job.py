@@ -18,6 +18,7 @@ from mantagrid.progress import EpisodeProgress, NullProgress
 from mantagrid.recording import RunFolder, RunRecorder, actuator_array, object_track
 from mantagrid.recording.recorder import Recorder
 from mantagrid.recording.trajectory import read_trajectory
+from mantagrid.runtime.figures import draw_figures
 from mantagrid.runtime.reach import ReachConfig, ReachResult, ReachTask, run_reach
 
 
@@ -72,9 +73,16 @@ def run_reach_job(
         result = run_reach(platform, task, options.config, seed=options.seed, recorders=recorders)
         stack.close()
         folder.trajectory.flush()
-        folder.write_summary({**result.to_dict(), "run_dir": str(folder.path)})
+        summary = {**result.to_dict(), "run_dir": str(folder.path)}
+        folder.write_summary(summary)
         if options.figures:
-            reach_figures(folder.path, platform, result, options.config.threshold_m)
+            failed = draw_figures(
+                lambda: reach_figures(folder.path, platform, result, options.config.threshold_m),
+                folder.path,
+            )
+            if failed is not None:
+                with contextlib.suppress(Exception):  # the disk may be what failed
+                    folder.write_summary({**summary, "figures": failed})
     return result, folder.path
 
 
