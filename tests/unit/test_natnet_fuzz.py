@@ -8,7 +8,8 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mantagrid.errors import NatNetDecodeError
+from mantagrid.errors import CaptureFileError, NatNetDecodeError
+from mantagrid.mocap.natnet.pcap import UdpDatagram, parse_capture, udp_datagrams
 from mantagrid.mocap.natnet.protocol import (
     AnalogData,
     FrameOfData,
@@ -176,3 +177,71 @@ def test_random_frames_round_trip_exactly(data: st.DataObject, version: Version)
     packet = encode_packet(frame, version)
     assert decode_packet(packet, version) == frame
     assert encode_packet(decode_packet(packet, version), version) == packet
+
+
+# ---------------------------------------------------------------- capture files
+CAPTURE = (DATA / "traffic.pcapng").read_bytes()
+
+
+def _block_ends(data: bytes) -> list[int]:
+    ends = []
+    offset = 0
+    while offset < len(data):
+        offset += struct.unpack_from("<I", data, offset + 4)[0]
+        ends.append(offset)
+    return ends
+
+
+SMALL_CAPTURE = CAPTURE[: _block_ends(CAPTURE)[40]]  # the headers and 39 packet blocks
+SMALL_ENDS = _block_ends(SMALL_CAPTURE)
+CAPTURE_FUZZ = settings(
+    max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.too_slow], database=None
+)
+
+
+def _whole_before(position: int) -> list[UdpDatagram]:
+    boundary = max([0] + [end for end in SMALL_ENDS if end <= position])
+    return list(udp_datagrams(SMALL_CAPTURE[:boundary])) if boundary else []
+
+
+@CAPTURE_FUZZ
+@given(data=st.binary(max_size=2048))
+def test_random_bytes_are_no_capture_or_a_damaged_one(data: bytes) -> None:
+    for head in (b"", b"\xd4\xc3\xb2\xa1", struct.pack("<I", 0x0A0D0D0A)):
+        try:
+            capture = parse_capture(head + data)
+        except CaptureFileError:
+            continue
+        assert sum(d.length for d in capture.damage) <= capture.size
+
+
+@CAPTURE_FUZZ
+@given(
+    position=st.integers(0, len(SMALL_CAPTURE) - 1),
+    garbage=st.binary(min_size=1, max_size=96),
+)
+def test_damage_anywhere_keeps_every_datagram_before_it(position: int, garbage: bytes) -> None:
+    data = bytearray(SMALL_CAPTURE)
+    data[position : position + len(garbage)] = garbage
+    try:
+        capture = parse_capture(bytes(data))
+    except CaptureFileError:
+        assert position < SMALL_ENDS[0]  # only a damaged section header can refuse the file
+        return
+    before = _whole_before(position)
+    assert list(capture.datagrams[: len(before)]) == before
+
+
+@CAPTURE_FUZZ
+@given(cut=st.integers(0, len(SMALL_CAPTURE)))
+def test_a_cut_anywhere_keeps_every_whole_block(cut: int) -> None:
+    try:
+        capture = parse_capture(SMALL_CAPTURE[:cut])
+    except CaptureFileError:
+        assert cut < SMALL_ENDS[0]
+        return
+    before = _whole_before(cut)
+    assert list(capture.datagrams) == before
+    boundary = max([0] + [end for end in SMALL_ENDS if end <= cut])
+    assert capture.truncated_bytes == cut - boundary
+    assert not capture.damaged

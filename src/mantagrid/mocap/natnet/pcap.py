@@ -2,21 +2,38 @@
 
 Reads classic pcap (micro- or nanosecond, either byte order) and pcapng (section header,
 interface description with ``if_tsresol``, enhanced / simple / obsolete packet blocks;
-other blocks are skipped). Link types: Ethernet (with 802.1Q / QinQ tags), BSD loopback
-(NULL and LOOP), raw IPv4, Linux cooked SLL and SLL2. IPv4 fragments are reassembled, so
-a NatNet frame larger than the MTU comes out whole; IPv6 and non-UDP packets are skipped.
-A malformed or truncated file raises :class:`~mantagrid.errors.CaptureFileError`.
+other blocks are skipped); the file framing is :mod:`.pcapfile`. Link types: Ethernet
+(with 802.1Q / QinQ tags), BSD loopback (NULL and LOOP), raw IPv4, Linux cooked SLL and
+SLL2. IPv4 fragments are reassembled, so a NatNet frame larger than the MTU comes out
+whole; IPv6 and non-UDP packets are skipped.
+
+Two ways to read:
+
+- :func:`read_capture` / :func:`parse_capture` keep everything readable: a capture cut
+  short or damaged in the middle gives every datagram of its whole records and blocks,
+  and :attr:`Capture.damage` says what could not be read (see :mod:`.pcapfile`);
+- :func:`read_udp` / :func:`udp_datagrams` are strict: any damage raises
+  :class:`~mantagrid.errors.CaptureFileError` (the generator has yielded what came before).
+
+Both raise :class:`~mantagrid.errors.CaptureFileError` for a file that is not a capture.
 """
 
 from __future__ import annotations
 
 import socket
 import struct
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 from mantagrid.errors import CaptureFileError
+from mantagrid.mocap.natnet.pcapfile import (
+    CaptureDamage,
+    RawFrame,
+    capture_format,
+    capture_frames,
+)
 
 LINKTYPE_NULL = 0
 LINKTYPE_ETHERNET = 1
@@ -27,14 +44,6 @@ LINKTYPE_IPV4 = 228
 LINKTYPE_LINUX_SLL2 = 276
 _RAW_ALIASES = {12, 14, LINKTYPE_RAW, LINKTYPE_IPV4}
 
-_PCAP_MAGICS = {
-    b"\xd4\xc3\xb2\xa1": ("<", 1e-6),
-    b"\xa1\xb2\xc3\xd4": (">", 1e-6),
-    b"\x4d\x3c\xb2\xa1": ("<", 1e-9),
-    b"\xa1\xb2\x3c\x4d": (">", 1e-9),
-}
-_PCAPNG_SHB = 0x0A0D0D0A
-_PCAPNG_BYTE_ORDER_MAGIC = 0x1A2B3C4D
 _ETHERTYPE_IPV4 = 0x0800
 _ETHERTYPE_VLAN = {0x8100, 0x88A8, 0x9100}
 _AF_INET_VALUES = {2}
@@ -55,10 +64,37 @@ class UdpDatagram:
 
 
 @dataclass(frozen=True, slots=True)
-class _Frame:
-    timestamp_s: float
-    linktype: int
-    data: bytes
+class Capture:
+    """What a capture file holds: its UDP datagrams and the stretches that were unreadable."""
+
+    name: str
+    format: str
+    """``pcap`` or ``pcapng``."""
+    size: int
+    datagrams: tuple[UdpDatagram, ...]
+    damage: tuple[CaptureDamage, ...]
+    """In file order; a capture cut short ends with one whose ``truncated`` is set."""
+    incomplete_fragments: int = 0
+    """IPv4 datagrams of which some fragments were captured but not all (not in datagrams)."""
+
+    @property
+    def truncated_bytes(self) -> int:
+        """How many bytes at the end are an incomplete record or block (0: none)."""
+        if self.damage and self.damage[-1].truncated:
+            return self.damage[-1].length
+        return 0
+
+    @property
+    def damaged(self) -> bool:
+        """Something other than an incomplete tail could not be read."""
+        return any(not d.truncated for d in self.damage)
+
+    def udp_ports(self) -> Counter[int]:
+        """How many datagrams each UDP port (source or destination) is in."""
+        ports: Counter[int] = Counter()
+        for d in self.datagrams:
+            ports.update({d.src_port, d.dst_port})
+        return ports
 
 
 def is_capture_file(path: Path) -> bool:
@@ -68,126 +104,66 @@ def is_capture_file(path: Path) -> bool:
             head = handle.read(4)
     except OSError:
         return False
-    return head in _PCAP_MAGICS or head == struct.pack("<I", _PCAPNG_SHB)
+    return capture_format(head) is not None
+
+
+def read_capture(path: str | Path) -> Capture:
+    """Every readable UDP-over-IPv4 datagram of a pcap or pcapng file, and what was not."""
+    file = Path(path)
+    return parse_capture(_read(file), str(file))
+
+
+def parse_capture(data: bytes, name: str = "capture") -> Capture:
+    """:func:`read_capture` for the bytes of a file."""
+    datagrams: list[UdpDatagram] = []
+    damage: list[CaptureDamage] = []
+    reassembler = _Reassembler()
+    for item in capture_frames(data, name):
+        if isinstance(item, CaptureDamage):
+            damage.append(item)
+            continue
+        datagram = _datagram(reassembler, item)
+        if datagram is not None:
+            datagrams.append(datagram)
+    return Capture(
+        name,
+        capture_format(data) or "",
+        len(data),
+        tuple(datagrams),
+        tuple(damage),
+        reassembler.incomplete,
+    )
 
 
 def read_udp(path: str | Path) -> list[UdpDatagram]:
-    """Every UDP-over-IPv4 datagram in a pcap or pcapng file, in capture order."""
+    """Every UDP-over-IPv4 datagram in a pcap or pcapng file; any damage raises."""
     file = Path(path)
-    try:
-        data = file.read_bytes()
-    except OSError as exc:
-        raise CaptureFileError(f"cannot read capture {file}: {exc.strerror or exc}") from None
-    return list(udp_datagrams(data, name=str(file)))
+    return list(udp_datagrams(_read(file), name=str(file)))
 
 
 def udp_datagrams(data: bytes, name: str = "capture") -> Iterator[UdpDatagram]:
-    """UDP datagrams from the bytes of a pcap or pcapng file."""
+    """UDP datagrams from the bytes of a pcap or pcapng file; damage raises when reached."""
     reassembler = _Reassembler()
-    for frame in _frames(data, name):
-        packet = _ipv4_packet(frame.linktype, frame.data)
-        if packet is None:
-            continue
-        datagram = reassembler.feed(frame.timestamp_s, packet)
+    for item in capture_frames(data, name):
+        if isinstance(item, CaptureDamage):
+            raise CaptureFileError(f"{name}: {item.describe()}")
+        datagram = _datagram(reassembler, item)
         if datagram is not None:
             yield datagram
 
 
-def _frames(data: bytes, name: str) -> Iterator[_Frame]:
-    head = data[:4]
-    if head in _PCAP_MAGICS:
-        return _pcap_frames(data, name)
-    if len(data) >= 4 and struct.unpack_from("<I", data)[0] == _PCAPNG_SHB:
-        return _pcapng_frames(data, name)
-    raise CaptureFileError(f"{name} is neither a pcap nor a pcapng file (magic {head.hex()})")
+def _read(file: Path) -> bytes:
+    try:
+        return file.read_bytes()
+    except OSError as exc:
+        raise CaptureFileError(f"cannot read capture {file}: {exc.strerror or exc}") from None
 
 
-def _pcap_frames(data: bytes, name: str) -> Iterator[_Frame]:
-    order, resolution = _PCAP_MAGICS[data[:4]]
-    if len(data) < 24:
-        raise CaptureFileError(f"{name}: truncated pcap header")
-    linktype = struct.unpack_from(order + "I", data, 20)[0] & 0x0FFFFFFF
-    record = struct.Struct(order + "IIII")
-    offset = 24
-    while offset < len(data):
-        if offset + record.size > len(data):
-            raise CaptureFileError(f"{name}: truncated pcap record header at byte {offset}")
-        seconds, fraction, captured, _ = record.unpack_from(data, offset)
-        offset += record.size
-        if offset + captured > len(data):
-            raise CaptureFileError(f"{name}: truncated pcap record at byte {offset}")
-        yield _Frame(seconds + fraction * resolution, linktype, data[offset : offset + captured])
-        offset += captured
-
-
-def _pcapng_frames(data: bytes, name: str) -> Iterator[_Frame]:
-    order = "<"
-    interfaces: list[tuple[int, float]] = []  # (linktype, seconds per tick)
-    offset = 0
-    while offset < len(data):
-        if offset + 12 > len(data):
-            raise CaptureFileError(f"{name}: truncated pcapng block at byte {offset}")
-        block_type = struct.unpack_from("<I", data, offset)[0]
-        if block_type == _PCAPNG_SHB:
-            magic = struct.unpack_from("<I", data, offset + 8)[0]
-            if magic == _PCAPNG_BYTE_ORDER_MAGIC:
-                order = "<"
-            elif magic == struct.unpack("<I", struct.pack(">I", _PCAPNG_BYTE_ORDER_MAGIC))[0]:
-                order = ">"
-            else:
-                raise CaptureFileError(f"{name}: bad pcapng byte-order magic at byte {offset}")
-            interfaces = []
-        length = struct.unpack_from(order + "I", data, offset + 4)[0]
-        if length < 12 or length % 4 or offset + length > len(data):
-            raise CaptureFileError(f"{name}: bad pcapng block length {length} at byte {offset}")
-        body = data[offset + 8 : offset + length - 4]
-        offset += length
-        if block_type == 1:  # interface description
-            if len(body) < 8:
-                raise CaptureFileError(f"{name}: truncated interface description block")
-            linktype = struct.unpack_from(order + "H", body)[0]
-            interfaces.append((linktype, _tsresol(body[8:], order)))
-        elif block_type in (6, 2):  # enhanced / obsolete packet block
-            yield _packet_block(block_type, body, order, interfaces, name)
-        elif block_type == 3:  # simple packet block: interface 0, no timestamp
-            if not interfaces or len(body) < 4:
-                raise CaptureFileError(f"{name}: simple packet block without an interface")
-            original = struct.unpack_from(order + "I", body)[0]
-            yield _Frame(0.0, interfaces[0][0], body[4 : 4 + original])
-
-
-def _packet_block(
-    block_type: int, body: bytes, order: str, interfaces: list[tuple[int, float]], name: str
-) -> _Frame:
-    if len(body) < 20:
-        raise CaptureFileError(f"{name}: truncated packet block")
-    if block_type == 6:
-        interface, high, low, captured, _ = struct.unpack_from(order + "IIIII", body)
-    else:
-        interface, _, high, low, captured, _ = struct.unpack_from(order + "HHIIII", body)
-    start = 20
-    if interface >= len(interfaces):
-        raise CaptureFileError(f"{name}: packet on undeclared interface {interface}")
-    if start + captured > len(body):
-        raise CaptureFileError(f"{name}: packet block shorter than its captured length")
-    linktype, tick = interfaces[interface]
-    return _Frame(((high << 32) | low) * tick, linktype, body[start : start + captured])
-
-
-def _tsresol(options: bytes, order: str) -> float:
-    """Seconds per timestamp tick from the ``if_tsresol`` option (default microseconds)."""
-    offset = 0
-    while offset + 4 <= len(options):
-        code, length = struct.unpack_from(order + "HH", options, offset)
-        offset += 4
-        if code == 0:
-            break
-        if code == 9 and length >= 1 and offset < len(options):
-            value = options[offset]
-            exponent = value & 0x7F
-            return float(2.0 ** (-exponent) if value & 0x80 else 10.0 ** (-exponent))
-        offset += (length + 3) & ~3
-    return 1e-6
+def _datagram(reassembler: _Reassembler, frame: RawFrame) -> UdpDatagram | None:
+    packet = _ipv4_packet(frame.linktype, frame.data)
+    if packet is None:
+        return None
+    return reassembler.feed(frame.timestamp_s, packet)
 
 
 def _ipv4_packet(linktype: int, frame: bytes) -> bytes | None:
@@ -233,6 +209,11 @@ class _Reassembler:
     def __init__(self) -> None:
         self._pending: dict[tuple[bytes, bytes, int], dict[int, bytes]] = {}
         self._total: dict[tuple[bytes, bytes, int], int] = {}
+
+    @property
+    def incomplete(self) -> int:
+        """Datagrams with fragments still missing."""
+        return len(self._pending)
 
     def feed(self, timestamp_s: float, packet: bytes) -> UdpDatagram | None:
         if len(packet) < 20 or packet[0] >> 4 != 4:
