@@ -3,15 +3,18 @@
 from __future__ import annotations
 
 import json
+import random
 import socket
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from mantagrid.cli import app
-from mantagrid.errors import ConfigError
+from mantagrid.errors import CaptureFileError, ConfigError, MantagridError
 from mantagrid.mocap.natnet.protocol import (
     FrameOfData,
     RigidBodyPose,
@@ -88,10 +91,86 @@ def test_decode_honours_the_version_option(tmp_path: Path) -> None:
 def test_decode_errors_are_mantagrid_errors(tmp_path: Path) -> None:
     result = runner.invoke(app, ["mocap", "decode", str(tmp_path / "missing.bin")])
     assert isinstance(result.exception, ConfigError)
+    assert str(result.exception) == f"{tmp_path / 'missing.bin'}: no such file"
     result = runner.invoke(
         app, ["mocap", "decode", str(DATA / "mocapframe_packet_v3.bin"), "--natnet-version", "9.0"]
     )
     assert isinstance(result.exception, ConfigError)
+
+
+def decode_error(*args: str) -> MantagridError:
+    result = runner.invoke(app, ["mocap", "decode", *args])
+    assert result.stdout == ""
+    assert isinstance(result.exception, MantagridError), result.output
+    return result.exception
+
+
+def test_decode_a_directory_says_so(tmp_path: Path) -> None:
+    error = decode_error(str(tmp_path))
+    assert isinstance(error, ConfigError)
+    assert str(error) == f"{tmp_path}: is a directory"
+
+
+@pytest.mark.skipif(not Path("/dev/null").exists(), reason="no /dev/null on this OS")
+def test_decode_dev_null_and_an_empty_file_are_empty(tmp_path: Path) -> None:
+    empty = tmp_path / "empty.pcapng"
+    empty.touch()
+    for path in (Path("/dev/null"), empty):
+        error = decode_error(str(path))
+        assert isinstance(error, CaptureFileError)
+        assert str(error) == f"{path}: not a capture file: empty"
+
+
+def test_decode_random_bytes_says_it_is_no_capture(tmp_path: Path) -> None:
+    path = tmp_path / "random.bin"
+    path.write_bytes(b"\x8e\x88" + random.Random(7).randbytes(998))  # id 34958: no NatNet id
+    error = decode_error(str(path))
+    assert isinstance(error, CaptureFileError)
+    assert str(error) == (
+        f"{path}: not a capture file: neither pcap nor pcapng (it starts with "
+        f"{path.read_bytes()[:4].hex()}), nor a NatNet packet"
+    )
+
+
+def test_decode_a_wrong_port_base_names_the_ports_the_capture_holds() -> None:
+    capture = DATA / "traffic.pcapng"
+    error = decode_error(str(capture), "--port-base", "2000")
+    assert isinstance(error, ConfigError)
+    assert str(error) == (
+        f"{capture}: no UDP traffic on ports 2000 and 2001 (--port-base 2000); the capture "
+        "holds UDP ports 1511 (518 datagram(s)), 1510 (32 datagram(s)), 49467 (30 datagram(s)), "
+        "49465 (2 datagram(s)); try --port-base 1510"
+    )
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "mantagrid.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+
+
+def test_decode_bad_input_is_one_error_line_and_exit_2(tmp_path: Path) -> None:
+    result = run_cli("mocap", "decode", str(tmp_path))
+    assert (result.returncode, result.stdout) == (2, "")
+    assert result.stderr == f"error: {tmp_path}: is a directory\n"
+    cut = tmp_path / "cut.pcapng"
+    cut.write_bytes((DATA / "traffic.pcapng").read_bytes()[:-7])
+    result = run_cli("mocap", "decode", str(cut), str(tmp_path / "nope.pcap"))
+    assert result.returncode == 2
+    assert len(result.stdout.splitlines()) == 518
+    assert result.stderr.splitlines() == [
+        f"warning: {cut}: cut short: its last 101 byte(s), from byte 218236, are an "
+        "incomplete pcapng block (not read)",
+        f"{cut}: 518 frame(s), NatNet 3.0",
+        f"error: {tmp_path / 'nope.pcap'}: no such file",
+        f"error: 1 of 2 files could not be read: {tmp_path / 'nope.pcap'}",
+    ]
+    result = run_cli("mocap", "decode", str(cut))
+    assert (result.returncode, len(result.stdout.splitlines())) == (0, 518)
 
 
 def free_port_pair() -> int:

@@ -3,34 +3,23 @@
 - ``mantagrid mocap serve`` runs the emulator standalone (command port = port base, data
   port = port base + 1) until Ctrl-C or ``--duration-s``;
 - ``mantagrid mocap decode FILE...`` prints every frame of data in raw NatNet payload
-  files (``.bin``) or pcap / pcapng captures as one JSON line each, in the mocap's frame.
+  files (``.bin``) or pcap / pcapng captures as one JSON line each, in the mocap's frame
+  (:mod:`mantagrid.commands.mocap_decode`, which says what happens to damaged files).
 """
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from mantagrid.commands.mocap_decode import PortBaseOption, VersionOption, decode, frame_json
 from mantagrid.errors import ConfigError
 
 if TYPE_CHECKING:
-    from mantagrid.mocap.natnet.protocol import FrameOfData
     from mantagrid.mocap.natnet.server import NatNetServer
 
 EMULATED_VERSION_CHOICES = ("3.0", "3.1", "4.0", "4.1")
-DEFAULT_DECODE_VERSION = "3.0"
-
-PortBaseOption = Annotated[
-    int,
-    typer.Option("--port-base", help="command port; the data port is this + 1", min=1, max=65534),
-]
-VersionOption = Annotated[
-    str | None,
-    typer.Option("--natnet-version", help="NatNet bitstream version, e.g. 3.0 or 4.1"),
-]
 
 
 def serve(
@@ -136,101 +125,6 @@ def _announce(
     )
     typer.echo(f"streaming {names} at {rate_hz:g} Hz, {motion}")
     typer.echo("press Ctrl-C to stop" if duration_s is None else f"for {duration_s:g} s")
-
-
-def decode(
-    files: Annotated[
-        list[Path], typer.Argument(help="NatNet payload files (.bin) or pcap / pcapng captures")
-    ],
-    natnet_version: VersionOption = None,
-    port_base: PortBaseOption = 1510,
-) -> None:
-    """Print each frame of data as a JSON line (mocap frame: positions, quaternions xyzw)."""
-    from mantagrid.errors import NatNetDecodeError
-    from mantagrid.mocap.natnet.pcap import is_capture_file, read_udp
-    from mantagrid.mocap.natnet.protocol import (
-        FrameOfData,
-        MessageId,
-        ServerInfo,
-        Version,
-        decode_packet,
-        is_supported,
-        peek_message_id,
-    )
-
-    option = Version.parse(natnet_version or DEFAULT_DECODE_VERSION)
-    if not is_supported(option):
-        raise ConfigError(f"unsupported --natnet-version {option} (2.0 to 4.x)")
-    failures = 0
-    for path in files:
-        if not path.is_file():
-            raise ConfigError(f"no such file: {path}")
-        version = option
-        if is_capture_file(path):
-            ports = {port_base, port_base + 1}
-            payloads = [
-                d.payload for d in read_udp(path) if d.src_port in ports or d.dst_port in ports
-            ]
-            for payload in payloads:
-                if peek_message_id(payload) == MessageId.SERVERINFO:
-                    try:
-                        info = decode_packet(payload, option)
-                    except NatNetDecodeError:
-                        continue
-                    if isinstance(info, ServerInfo) and is_supported(info.natnet_version):
-                        version = info.natnet_version
-                        break
-        else:
-            payloads = [path.read_bytes()]
-        frames = 0
-        for payload in payloads:
-            message_id = peek_message_id(payload)
-            if message_id != MessageId.FRAMEOFDATA:
-                if len(payloads) == 1:
-                    typer.echo(f"{path}: {_kind(message_id)}, not a frame of data", err=True)
-                continue
-            try:
-                frame = decode_packet(payload, version)
-            except NatNetDecodeError as exc:
-                failures += 1
-                typer.echo(f"warning: {path}: {exc}", err=True)
-                continue
-            if not isinstance(frame, FrameOfData):  # pragma: no cover - the id said frame
-                continue
-            typer.echo(json.dumps(frame_json(frame)))
-            frames += 1
-        typer.echo(f"{path}: {frames} frame(s), NatNet {version}", err=True)
-    if failures:
-        typer.echo(f"{failures} packet(s) could not be decoded", err=True)
-        raise typer.Exit(1)
-
-
-def _kind(message_id: int | None) -> str:
-    from mantagrid.mocap.natnet.protocol import MessageId
-
-    if message_id is None:
-        return "shorter than a NatNet header"
-    try:
-        return f"NAT_{MessageId(message_id).name}"
-    except ValueError:
-        return f"unknown message id {message_id}"
-
-
-def frame_json(frame: FrameOfData) -> dict[str, Any]:
-    """The JSON line of one frame: number, timestamp and rigid bodies (mocap frame)."""
-    return {
-        "frame": frame.frame_number,
-        "timestamp": frame.timestamp_s,
-        "rigid_bodies": [
-            {
-                "id": body.id,
-                "pos": list(body.position),
-                "quat": list(body.quaternion_xyzw),
-                "valid": body.valid,
-            }
-            for body in frame.rigid_bodies
-        ],
-    }
 
 
 def register(app: typer.Typer) -> None:
