@@ -353,3 +353,60 @@ def test_improper_calibrations_are_refused(rotation: object, needle: str) -> Non
 def test_bad_mocap_configs_are_hardware_config_errors(data: dict[str, object]) -> None:
     with pytest.raises(HardwareConfigError):
         load_mocap_config(data)
+
+
+# ---------------------------------------------------------------- one server per port
+def test_a_second_server_on_the_same_ports_refuses_to_start_and_the_first_goes_on() -> None:
+    with emulator(CircleTrajectory()) as first:
+        second = NatNetServer(
+            CircleTrajectory(n_bodies=2),
+            NatNetServerConfig(
+                host=LOOPBACK, command_port=first.command_port, data_port=first.data_port
+            ),
+        )
+        with pytest.raises(NatNetLinkError) as refused:
+            second.start()
+        assert f"command port {first.command_port} on {LOOPBACK} is already in use" in str(
+            refused.value
+        )
+        assert not second.running
+        second.stop()  # idempotent after a failed start
+        requests = first.stats.requests
+        with connected(first) as client:
+            frame = client.wait_for_frame(1.0).frame
+            assert [b.id for b in frame.rigid_bodies] == [1]  # the first server's one body
+        assert first.stats.requests > requests  # the handshake reached the first server
+
+
+def test_a_data_port_held_by_a_local_multicast_listener_still_lets_a_server_start() -> None:
+    # Clients on one host share the data port (address reuse, as NatNet clients do):
+    # the emulator's data socket may share it too; only the command socket is exclusive.
+    data_port = free_udp_port()
+    listener = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
+    try:
+        listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        if hasattr(socket, "SO_REUSEPORT"):
+            listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
+        listener.bind(("", data_port))
+        config = NatNetServerConfig(host=LOOPBACK, command_port=0, data_port=data_port)
+        with NatNetServer(CircleTrajectory(), config) as server:
+            assert server.data_port == data_port
+            with connected(server) as client:
+                client.wait_for_frame(1.0)
+    finally:
+        listener.close()
+
+
+def test_a_command_port_in_use_by_anything_is_refused() -> None:
+    holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
+    try:
+        holder.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        holder.bind((LOOPBACK, 0))
+        port = holder.getsockname()[1]
+        server = NatNetServer(
+            CircleTrajectory(), NatNetServerConfig(host=LOOPBACK, command_port=port, data_port=0)
+        )
+        with pytest.raises(NatNetLinkError, match=f"command port {port} on 127.0.0.1 is already"):
+            server.start()
+    finally:
+        holder.close()

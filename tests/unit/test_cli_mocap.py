@@ -211,3 +211,19 @@ def test_the_packet_header_is_what_the_decoder_reads() -> None:
     # guard against the .bin test data being replaced by something else
     header = (DATA / "mocapframe_packet_v3.bin").read_bytes()[:4]
     assert struct.unpack("<HH", header) == (7, 332)
+
+
+@pytest.mark.timeout(60)
+def test_a_second_serve_on_the_same_ports_fails_with_one_line() -> None:
+    from mantagrid.mocap.natnet.server import NatNetServer, NatNetServerConfig, StaticPoses
+
+    base = free_port_pair()
+    first = NatNetServer(StaticPoses(()), NatNetServerConfig(command_port=base, data_port=base + 1))
+    with first:
+        result = run_cli("mocap", "serve", "--port-base", str(base), "--duration-s", "3")
+        assert first.running
+    assert (result.returncode, result.stdout) == (2, "")
+    assert result.stderr == (
+        f"error: cannot start the NatNet server emulator: command port {base} on 127.0.0.1 "
+        "is already in use (another emulator or Motive?); stop it or choose other ports\n"
+    )

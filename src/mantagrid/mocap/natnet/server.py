@@ -19,6 +19,7 @@ pushed from another thread, e.g. a simulation).
 
 from __future__ import annotations
 
+import errno
 import math
 import selectors
 import socket
@@ -276,15 +277,11 @@ class NatNetServer:
         """Bind the sockets and start streaming in a background thread."""
         if self._thread is not None:
             raise NatNetLinkError("the NatNet server emulator is already running")
-        cfg = self.config
         try:
             self._open_sockets()
-        except OSError as exc:
+        except BaseException:
             self._close_sockets()
-            raise NatNetLinkError(
-                f"cannot open the NatNet emulator's sockets on {cfg.host} "
-                f"(command port {cfg.command_port}, data port {cfg.data_port}): {exc}"
-            ) from None
+            raise
         if self._model_definitions is None:
             self._model_definitions = self._default_model_definitions()
         self._stop.clear()
@@ -335,28 +332,42 @@ class NatNetServer:
         self.stop()
 
     def _open_sockets(self) -> None:
+        """Bind the command socket exclusively, then the data socket.
+
+        The command socket takes no address reuse (and ``SO_EXCLUSIVEADDRUSE`` on Windows):
+        with reuse, a second server on the same port binds silently and the OS hands it
+        every request. The unicast data socket only sends frames, from the data port; it
+        allows address reuse so that it can share that port with NatNet clients on the
+        same host listening to it (they bind it with reuse, several at once). The multicast
+        data socket sends from a free port.
+        """
         cfg = self.config
-        command = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
-        self._command = command
-        command.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        command.bind((cfg.host, cfg.command_port))
-        command.setblocking(False)
-        self._command_port = command.getsockname()[1]
-        data = socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
-        self._data = data
-        data.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        if cfg.multicast_group is None:
-            data.bind((cfg.host, cfg.data_port))
-            self._data_port = data.getsockname()[1]
-        else:
-            data.bind((cfg.host, 0))
-            data.setsockopt(
-                socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton(cfg.multicast_interface)
-            )
-            data.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, cfg.multicast_ttl)
-            data.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
-            self._data_port = cfg.data_port or _free_udp_port(cfg.host)
-        data.setblocking(False)
+        try:
+            self._command = command = _udp_socket()
+            _exclusive(command)
+            self._command_port = _bind(command, cfg.host, cfg.command_port, "command")
+            command.setblocking(False)
+            self._data = data = _udp_socket()
+            if cfg.multicast_group is None:
+                data.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                self._data_port = _bind(data, cfg.host, cfg.data_port, "data")
+            else:
+                _bind(data, cfg.host, 0, "data")
+                data.setsockopt(
+                    socket.IPPROTO_IP,
+                    socket.IP_MULTICAST_IF,
+                    socket.inet_aton(cfg.multicast_interface),
+                )
+                data.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_TTL, cfg.multicast_ttl)
+                data.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_LOOP, 1)
+                self._data_port = cfg.data_port or _free_udp_port(cfg.host)
+            data.setblocking(False)
+        except OSError as exc:
+            raise NatNetLinkError(
+                f"cannot open the NatNet emulator's sockets on {cfg.host} "
+                f"(command port {cfg.command_port}, data port {cfg.data_port}): "
+                f"{exc.strerror or exc}"
+            ) from None
 
     def _close_sockets(self) -> None:
         for sock in (self._command, self._data):
@@ -547,6 +558,39 @@ class NatNetServer:
                 return Response(text=f"Bitstream,{v.major}.{v.minor}")
             return Response(code=0 if argument.strip() == f"{v.major}.{v.minor}" else -1)
         return Response(code=0)
+
+
+_ADDRESS_IN_USE = {errno.EADDRINUSE, getattr(errno, "WSAEADDRINUSE", errno.EADDRINUSE)}
+_ADDRESS_IN_USE |= {getattr(errno, "WSAEACCES", errno.EADDRINUSE)}  # Windows: held exclusively
+
+
+def _udp_socket() -> socket.socket:
+    return socket.socket(socket.AF_INET, socket.SOCK_DGRAM, socket.IPPROTO_UDP)
+
+
+def _exclusive(sock: socket.socket) -> None:
+    """No other socket may bind this one's address, even with reuse (Windows only)."""
+    option = getattr(socket, "SO_EXCLUSIVEADDRUSE", None)
+    if option is not None:  # pragma: no cover - Windows
+        sock.setsockopt(socket.SOL_SOCKET, option, 1)
+
+
+def _bind(sock: socket.socket, host: str, port: int, role: str) -> int:
+    """Bind ``sock`` to ``host:port``; the port bound, or a one-line error saying why not."""
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        if exc.errno in _ADDRESS_IN_USE:
+            raise NatNetLinkError(
+                f"cannot start the NatNet server emulator: {role} port {port} on {host} is "
+                "already in use (another emulator or Motive?); stop it or choose other ports"
+            ) from None
+        raise NatNetLinkError(
+            f"cannot start the NatNet server emulator: cannot bind its {role} socket to "
+            f"{host}:{port}: {exc.strerror or exc}"
+        ) from None
+    bound: int = sock.getsockname()[1]
+    return bound
 
 
 def _free_udp_port(host: str) -> int:
