@@ -286,3 +286,32 @@ def test_several_files_are_each_decoded_and_bad_ones_reported(tmp_path: Path) ->
     assert f"warning: {cut}: cut short: its last 9 byte(s)" in result.stderr
     assert isinstance(result.exception, MantagridError)
     assert str(result.exception) == f"2 of 4 files could not be read: {missing}, {tmp_path}"
+
+
+@pytest.mark.parametrize(
+    ("name", "data", "message"),
+    [
+        (
+            "c.pcapng",
+            PCAPNG[:100],
+            "pcapng section header unreadable (block of 188 bytes runs past the end of the "
+            "file): nothing to read",
+        ),
+        (
+            "c.pcapng",
+            PCAPNG[:10],
+            "pcapng section header unreadable (incomplete block header at the end of the "
+            "file): nothing to read",
+        ),
+        ("c.pcap", PCAP[:18], "pcap header cut short (18 of 24 bytes): nothing to read"),
+    ],
+)
+def test_a_capture_cut_inside_its_header_is_one_error(
+    tmp_path: Path, name: str, data: bytes, message: str
+) -> None:
+    path = tmp_path / name
+    path.write_bytes(data)
+    result = runner.invoke(app, ["mocap", "decode", str(path)])
+    assert result.stdout == ""
+    assert isinstance(result.exception, CaptureFileError)
+    assert str(result.exception) == f"{path}: {message}"

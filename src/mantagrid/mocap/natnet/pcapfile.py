@@ -22,6 +22,7 @@ header) raises :class:`~mantagrid.errors.CaptureFileError`.
 
 from __future__ import annotations
 
+import re
 import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -41,6 +42,8 @@ _PCAP_HEADER = 24
 _PCAP_RECORD = 16
 _MAX_PACKET = 262144
 """The largest captured length taken as plausible when the snap length is smaller or 0."""
+_MAX_BLOCK = 1 << 26
+"""A pcapng block longer than this (64 MiB) running past the end is damage, not a cut."""
 _YEAR_S = 366 * 86400
 _PCAPNG_TYPES = {
     PCAPNG_SHB,
@@ -151,8 +154,7 @@ def _pcap_frames(data: bytes, name: str) -> Iterator[RawFrame | CaptureDamage]:
     order, resolution = PCAP_MAGICS[data[:4]]
     if len(data) < _PCAP_HEADER:
         raise CaptureFileError(
-            f"{name}: not a capture file: its pcap header is cut short "
-            f"({len(data)} of {_PCAP_HEADER} bytes)"
+            f"{name}: pcap header cut short ({len(data)} of {_PCAP_HEADER} bytes): nothing to read"
         )
     snaplen, linktype = struct.unpack_from(order + "II", data, 16)
     layout = _PcapLayout(
@@ -224,7 +226,7 @@ def _pcapng_frames(data: bytes, name: str) -> Iterator[RawFrame | CaptureDamage]
             resume = _pcapng_resync(data, offset + 1, section.order)
             if offset == 0 and resume is None:
                 raise CaptureFileError(
-                    f"{name}: not a capture file: bad pcapng section header: {block}"
+                    f"{name}: pcapng section header unreadable ({block}): nothing to read"
                 )
             yield _damage(
                 data, offset, resume, block, "pcapng block", block.endswith("end of the file")
@@ -262,7 +264,7 @@ def _pcapng_block(data: bytes, at: int, order: str) -> tuple[int, int, str] | st
     if length < 12 or length % 4:
         return f"bad pcapng block length {length}"
     if at + length > len(data):
-        if block_type not in _PCAPNG_TYPES or length > len(data):
+        if block_type not in _PCAPNG_TYPES or length > _MAX_BLOCK:
             return f"bad pcapng block length {length}"
         return f"block of {length} bytes runs past the end of the file"
     trailer = struct.unpack_from(order + "I", data, at + length - 4)[0]
@@ -271,13 +273,21 @@ def _pcapng_block(data: bytes, at: int, order: str) -> tuple[int, int, str] | st
     return block_type, length, order
 
 
+_TYPE_PATTERNS = {
+    order: re.compile(b"|".join(re.escape(struct.pack(order + "I", t)) for t in _PCAPNG_TYPES))
+    for order in ("<", ">")
+}
+"""Where a block of a known type may start, found at C speed (then checked in full)."""
+
+
 def _pcapng_resync(data: bytes, start: int, order: str) -> int | None:
-    for at in range(start, len(data) - 11):
-        block_type = struct.unpack_from(order + "I", data, at)[0]
-        if block_type not in _PCAPNG_TYPES:
-            continue
+    at = start
+    pattern = _TYPE_PATTERNS[order]
+    while (found := pattern.search(data, at)) is not None:
+        at = found.start()
         if not isinstance(_pcapng_block(data, at, order), str):
             return at
+        at += 1
     return None
 
 
