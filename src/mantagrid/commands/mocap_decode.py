@@ -63,8 +63,7 @@ def decode(
 ) -> None:
     """Print each frame of data as a JSON line (mocap frame: positions, quaternions xyzw).
 
-    Exit status 0: every file read (a capture cut short only warns); 1: data lost in the
-    middle of a capture, or packets that could not be decoded; 2: a file unreadable.
+    Exit 0: all read (a cut tail only warns); 1: damaged data skipped; 2: a file unreadable.
     """
     from mantagrid.mocap.natnet.protocol import Version, is_supported
 
