@@ -108,13 +108,22 @@ def objects(as_json: JsonOption = False) -> None:
 register_all(app)
 
 
+ERROR_EXIT_CODE = 2
+"""The exit status of a :class:`~mantagrid.errors.MantagridError` (bad input)."""
+
+
+def error_line(err: MantagridError) -> str:
+    """What the command prints for ``err``: ``error: <message>`` on one line."""
+    return "error: " + " ".join(str(err).split())
+
+
 def main() -> None:
     """Console entry point: one-line errors, no tracebacks for bad input."""
     try:
         app()  # standalone: usage errors print their own message and exit
     except MantagridError as err:
-        typer.echo(f"error: {err}", err=True)
-        sys.exit(2)
+        typer.echo(error_line(err), err=True)
+        sys.exit(ERROR_EXIT_CODE)
 
 
 if __name__ == "__main__":

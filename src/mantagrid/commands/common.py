@@ -13,6 +13,22 @@ from mantagrid.errors import ConfigError
 GridOption = Annotated[str, typer.Option("--grid", help="modules as ROWSxCOLS, e.g. 2x2")]
 PitchOption = Annotated[float, typer.Option("--pitch", help="actuator spacing in metres")]
 JsonOption = Annotated[bool, typer.Option("--json", help="print JSON instead of a table")]
+
+
+def check_seed(value: int) -> int:
+    """A ``--seed`` as given, checked before any work: a seed is a non-negative integer
+    (numpy's generators refuse negative seeds)."""
+    if value < 0:
+        raise ConfigError(f"--seed: {value} is negative; a seed is an integer from 0 up")
+    return value
+
+
+def seed_option(help_text: str = "seed of the run's random numbers") -> Any:
+    """The ``--seed`` option of every command (checked by :func:`check_seed`)."""
+    return typer.Option("--seed", help=help_text, callback=check_seed)
+
+
+SeedOption = Annotated[int, seed_option("seed of tracker noise and dither")]
 FabricOption = Annotated[
     str | None,
     typer.Option(

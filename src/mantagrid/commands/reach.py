@@ -11,6 +11,7 @@ from mantagrid.commands.common import (
     FabricOption,
     GridOption,
     JsonOption,
+    SeedOption,
     backend_options,
     parse_point,
     print_json,
@@ -27,7 +28,6 @@ ModeOption = Annotated[
 DirectionOption = Annotated[
     str, typer.Option("--direction", help="where objects cross a boundary: center, left, right")
 ]
-SeedOption = Annotated[int, typer.Option("--seed", help="seed of tracker noise and dither")]
 TimeoutOption = Annotated[float, typer.Option("--timeout-s", help="give up after this (sim) time")]
 RunsOption = Annotated[Path, typer.Option("--runs-dir", help="where run folders go")]
 VideoOption = Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")]

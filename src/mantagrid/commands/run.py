@@ -11,6 +11,7 @@ from mantagrid.commands.common import (
     FabricOption,
     GridOption,
     JsonOption,
+    SeedOption,
     backend_options,
     print_json,
 )
@@ -27,7 +28,7 @@ def register(app: typer.Typer) -> None:
             str, typer.Option("--policy", help="same-module, edge-adjacent or diagonal")
         ] = "same-module",
         mode: Annotated[str, typer.Option("--mode", help="timed or closed-loop")] = "closed-loop",
-        seed: Annotated[int, typer.Option("--seed")] = 0,
+        seed: SeedOption = 0,
         timeout_s: Annotated[float, typer.Option("--timeout-s")] = 120.0,
         runs_dir: Annotated[Path, typer.Option("--runs-dir")] = Path("runs"),
         backend: Annotated[

@@ -15,7 +15,7 @@ from typing import Annotated
 
 import typer
 
-from mantagrid.commands.common import GridOption, JsonOption, print_json
+from mantagrid.commands.common import GridOption, JsonOption, print_json, seed_option
 
 DEFAULT_OBJECTS = "sphere,egg,apple,dice,cube,puck,cylinder"
 
@@ -31,7 +31,7 @@ def calibrate(
     quick: Annotated[
         bool, typer.Option("--quick", help="fewer shapes, sphere and puck only (a minute)")
     ] = False,
-    seed: Annotated[int, typer.Option("--seed", help="seed of the random held-out shapes")] = 0,
+    seed: Annotated[int, seed_option("seed of the random held-out shapes")] = 0,
     as_json: JsonOption = False,
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""

@@ -1,0 +1,177 @@
+"""The table of bad inputs: each gives a one-line error, no traceback, and leaves nothing.
+
+Every case runs the ``mantagrid`` app (``typer.testing.CliRunner``) in an empty folder that
+holds only the case's files; a :class:`~mantagrid.errors.MantagridError` is turned into
+its one line and exit status 2 by the same code as the console entry point
+(:func:`mantagrid.cli.error_line`). Each case checks the exit status, a substring of the
+error line, that nothing else was printed on stderr, that no other exception escaped (a
+traceback) and that the command created nothing (no run folder, no output file).
+
+``docs/bad-input.md`` is this table: every case's row there must be the row the case
+produces (``python tests/unit/test_bad_inputs.py`` writes the table into it). Cases are fast: they
+fail before a simulation is built, or use the ``mock`` and ``surface`` backends.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from mantagrid.cli import ERROR_EXIT_CODE, app, error_line
+from mantagrid.errors import MantagridError
+
+DOC = Path(__file__).resolve().parents[2] / "docs" / "bad-input.md"
+START, END = "<!-- cases:start -->", "<!-- cases:end -->"
+
+TASK = {"object": "sphere", "start": [-0.25, 0.25], "target": [0.25, 0.25]}
+"""A good task on a 2x2 grid: M0's centre to M1's."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One bad input: the command line, the files it reads, what it must give."""
+
+    id: str
+    args: tuple[str, ...]
+    needle: str
+    """A substring of the one-line error."""
+    files: Mapping[str, str | bytes] = field(default_factory=dict)
+    """Files created in the (otherwise empty) working folder before the command."""
+    about: str = ""
+    """What the files hold, for the docs table."""
+    code: int = ERROR_EXIT_CODE
+
+
+def tasks(*entries: object) -> str:
+    return json.dumps(list(entries))
+
+
+CASES: tuple[Case, ...] = (
+    # ---------------------------------------------------------------- seeds
+    Case(
+        "seed-reach",
+        ("reach", "--backend", "mock", "--target", "0.25,0.25", "--seed", "-1"),
+        "--seed: -1 is negative",
+    ),
+    Case("seed-demo", ("demo", "--seed", "-1"), "--seed: -1 is negative"),
+    Case(
+        "seed-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json", "--seed", "-1"),
+        "--seed: -1 is negative",
+        {"tasks.json": tasks(TASK)},
+        "a good task",
+    ),
+    Case(
+        "seed-surface-calibrate",
+        ("surface", "calibrate", "--quick", "--seed", "-1"),
+        "--seed: -1 is negative",
+    ),
+)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    code: int
+    stderr: list[str]
+    """The non-empty lines of stderr, the error line included."""
+    escaped: BaseException | None
+    """An exception that is neither an exit nor a MantagridError (a traceback)."""
+
+
+runner = CliRunner()
+
+
+def run_case(case: Case, folder: Path) -> Outcome:
+    """Run ``case`` in ``folder`` (after writing its files there)."""
+    for name, content in case.files.items():
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content, encoding="utf-8")
+    old = Path.cwd()
+    os.chdir(folder)
+    try:
+        result = runner.invoke(app, list(case.args))
+    finally:
+        os.chdir(old)
+    stderr = [line for line in result.stderr.splitlines() if line.strip()]
+    exc = result.exception
+    if isinstance(exc, MantagridError):
+        return Outcome(ERROR_EXIT_CODE, [*stderr, error_line(exc)], None)
+    escaped = None if exc is None or isinstance(exc, SystemExit) else exc
+    return Outcome(result.exit_code, stderr, escaped)
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def describe(case: Case) -> str:
+    """The input column: the command line, and the files when there are any."""
+    command = f"`mantagrid {' '.join(case.args)}`"
+    return _cell(command + (f" ({case.about})" if case.about else ""))
+
+
+def row(case: Case, outcome: Outcome) -> str:
+    """The docs table's row of ``case``."""
+    got = outcome.stderr[-1] if outcome.stderr else "(nothing on stderr)"
+    return f"| {case.id} | {describe(case)} | {outcome.code} | `{_cell(got)}` |"
+
+
+def _documented_rows() -> dict[str, str]:
+    text = DOC.read_text(encoding="utf-8")
+    table = text.split(START, 1)[1].split(END, 1)[0]
+    rows = [line.strip() for line in table.splitlines() if line.startswith("| ")]
+    return {line.split("|")[1].strip(): line for line in rows[2:]}
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_bad_input(case: Case, tmp_path: Path) -> None:
+    outcome = run_case(case, tmp_path)
+    assert outcome.escaped is None, f"traceback: {outcome.escaped!r}"
+    assert outcome.code == case.code, outcome.stderr
+    assert len(outcome.stderr) == 1, outcome.stderr
+    line = outcome.stderr[0]
+    assert line.startswith("error: ") and case.needle in line, line
+    left = sorted(p.name for p in tmp_path.iterdir())
+    assert left == sorted(case.files), f"the command left {left}"
+    assert _documented_rows().get(case.id) == row(case, outcome), "docs/bad-input.md is stale"
+
+
+def test_the_docs_table_has_no_other_cases() -> None:
+    assert list(_documented_rows()) == [c.id for c in CASES]
+
+
+def markdown_rows() -> list[str]:
+    """Every case's row (run each in a fresh temporary folder)."""
+    import tempfile
+
+    rows = []
+    for case in CASES:
+        with tempfile.TemporaryDirectory() as folder:
+            rows.append(row(case, run_case(case, Path(folder))))
+    return rows
+
+
+def write_doc() -> None:
+    """Rewrite the table between the markers of ``docs/bad-input.md``."""
+    header = ["| case | input | exit | what it gets |", "| --- | --- | --- | --- |"]
+    text = DOC.read_text(encoding="utf-8")
+    before, rest = text.split(START, 1)
+    after = rest.split(END, 1)[1]
+    table = "\n".join([*header, *markdown_rows()])
+    DOC.write_text(f"{before}{START}\n{table}\n{END}{after}", encoding="utf-8")
+    sys.stdout.write(f"wrote {len(CASES)} cases to {DOC}\n")
+
+
+if __name__ == "__main__":
+    write_doc()
