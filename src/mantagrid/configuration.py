@@ -112,6 +112,10 @@ def validate(
         raise error(f"{source}: " + "; ".join(_join(k, m) for k, m in exc.problems)) from None
 
 
+MAX_DEPTH = 64
+"""How deep lists and mappings may nest in a config file (configs need a handful)."""
+
+
 def read_text(path: str | Path, what: str, error: type[ConfigError] = ConfigError) -> str:
     """The UTF-8 text of ``path``; ``error`` if it cannot be read or is not UTF-8."""
     path = Path(path)
@@ -125,25 +129,129 @@ def read_text(path: str | Path, what: str, error: type[ConfigError] = ConfigErro
         raise error(f"cannot read {what} {path}: {exc.strerror or exc}") from None
 
 
-def read_yaml(path: str | Path, what: str, error: type[ConfigError] = ConfigError) -> Any:
-    """The decoded YAML of ``path``; ``error`` naming line and column if it is not YAML."""
+def _too_deep(data: Any, limit: int = MAX_DEPTH) -> bool:
+    """Whether lists and mappings nest more than ``limit`` levels in ``data`` (iterative)."""
+    stack: list[tuple[Any, int]] = [(data, 0)]
+    while stack:
+        value, depth = stack.pop()
+        if isinstance(value, (list, dict)):
+            if depth >= limit:
+                return True
+            items = value.values() if isinstance(value, dict) else value
+            stack.extend((item, depth + 1) for item in items)
+    return False
+
+
+def _decoded(data: Any, path: Path, what: str, error: type[ConfigError]) -> Any:
+    if _too_deep(data):
+        raise _nested_too_deeply(path, what, error)
+    return data
+
+
+def _nested_too_deeply(path: Path, what: str, error: type[ConfigError]) -> ConfigError:
+    return error(
+        f"{what} {path} is nested too deeply (lists or mappings more than {MAX_DEPTH} "
+        "levels inside one another)"
+    )
+
+
+def _number_too_long(exc: ValueError) -> bool:
+    return "integer string conversion" in str(exc)
+
+
+def _max_digits() -> int:
+    import sys
+
+    return sys.get_int_max_str_digits()
+
+
+def _yaml_loader() -> type[Any]:
+    """PyYAML's safe loader, refusing a key given twice in one mapping (PyYAML keeps the
+    last silently)."""
     import yaml
 
+    class UniqueKeyLoader(yaml.SafeLoader):
+        def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
+            seen: set[Any] = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=deep)
+                try:
+                    repeated = key in seen
+                    seen.add(key)
+                except TypeError:  # an unhashable key: PyYAML's own error follows
+                    continue
+                if repeated:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {key!r} is given twice", key_node.start_mark
+                    )
+            return super().construct_mapping(node, deep)
+
+    return UniqueKeyLoader
+
+
+def read_yaml(path: str | Path, what: str, error: type[ConfigError] = ConfigError) -> Any:
+    """The decoded YAML of ``path``; ``error`` naming line and column if it is not YAML,
+    if a mapping gives a key twice, or if it nests more than :data:`MAX_DEPTH` levels."""
+    import yaml
+
+    path = Path(path)
     text = read_text(path, what, error)
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
+        data = yaml.load(text, Loader=_yaml_loader())
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else ""
-        raise error(f"{path}: not valid YAML{where}: {exc}") from None
+        problem = " ".join(part for part in (exc.problem, exc.context) if part) or str(exc)
+        raise error(f"{what} {path} is not valid YAML{where}: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise error(f"{what} {path} is not valid YAML: {exc}") from None
+    except RecursionError:
+        raise _nested_too_deeply(path, what, error) from None
+    except ValueError as exc:
+        if not _number_too_long(exc):
+            raise
+        raise error(
+            f"{what} {path} is not valid YAML: a number has more than {_max_digits()} digits"
+        ) from None
+    return _decoded(data, path, what, error)
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
 
 
 def read_json(path: str | Path, what: str, error: type[ConfigError] = ConfigError) -> Any:
-    """The decoded JSON of ``path``; ``error`` naming line and column if it is not JSON."""
+    """The decoded JSON of ``path``; ``error`` naming line and column if it is not JSON,
+    if an object gives a key twice, or if it nests more than :data:`MAX_DEPTH` levels."""
+    path = Path(path)
     text = read_text(path, what, error)
     try:
-        return json.loads(text)
+        data = json.loads(text, object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise error(
             f"{what} {path} is not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})"
         ) from None
+    except _DuplicateKey as exc:
+        raise error(f"{what} {path} is not valid JSON: key {exc.key!r} is given twice") from None
+    except RecursionError:
+        raise _nested_too_deeply(path, what, error) from None
+    except ValueError as exc:
+        if not _number_too_long(exc):
+            raise
+        raise error(
+            f"{what} {path} is not valid JSON: a number has more than {_max_digits()} digits"
+        ) from None
+    return _decoded(data, path, what, error)

@@ -53,6 +53,15 @@ def tasks(*entries: object) -> str:
     return json.dumps(list(entries))
 
 
+NOT_UTF8 = b"radius: 0.03  # \xe9t\xe9\n"
+"""Latin-1 text: not UTF-8 at byte 16."""
+DEEP = 100_000
+"""Nesting depth of the crafted files."""
+DIGITS_401 = "1" + "0" * 400
+"""A coordinate too large for a float."""
+REACH_MOCK = ("reach", "--backend", "mock", "--target", "0.25,0.25")
+
+
 CASES: tuple[Case, ...] = (
     # ---------------------------------------------------------------- seeds
     Case(
@@ -72,6 +81,134 @@ CASES: tuple[Case, ...] = (
         "seed-surface-calibrate",
         ("surface", "calibrate", "--quick", "--seed", "-1"),
         "--seed: -1 is negative",
+    ),
+    # ---------------------------------------------------------------- files that are not UTF-8
+    Case(
+        "utf8-plan-tasks",
+        ("plan", "--tasks", "tasks.json"),
+        "tasks file tasks.json is not UTF-8 text (byte 0)",
+        {"tasks.json": b"\xff\xfe[]"},
+        "tasks.json starts with a UTF-16 byte order mark",
+    ),
+    Case(
+        "utf8-run-tasks",
+        ("run", "--backend", "mock", "--tasks", "tasks.json"),
+        "tasks file tasks.json is not UTF-8 text (byte 0)",
+        {"tasks.json": b"\xff\xfe[]"},
+        "tasks.json starts with a UTF-16 byte order mark",
+    ),
+    Case(
+        "utf8-object-file",
+        (*REACH_MOCK, "--object", "ball.yaml"),
+        "object file ball.yaml is not UTF-8 text (byte 16)",
+        {"ball.yaml": NOT_UTF8},
+        "ball.yaml in Latin-1",
+    ),
+    Case(
+        "utf8-hardware-config",
+        ("hw", "check", "--config", "rig.yaml"),
+        "platform config rig.yaml is not UTF-8 text (byte 16)",
+        {"rig.yaml": NOT_UTF8},
+        "rig.yaml in Latin-1",
+    ),
+    Case(
+        "utf8-hardware-backend",
+        (*REACH_MOCK[:2], "hardware", *REACH_MOCK[3:], "--config", "rig.yaml"),
+        "platform config rig.yaml is not UTF-8 text (byte 16)",
+        {"rig.yaml": NOT_UTF8},
+        "rig.yaml in Latin-1",
+    ),
+    Case(
+        "utf8-surface-params",
+        (*REACH_MOCK[:2], "surface", *REACH_MOCK[3:], "--config", "params.yaml"),
+        "surface parameter file params.yaml is not UTF-8 text (byte 16)",
+        {"params.yaml": NOT_UTF8},
+        "params.yaml in Latin-1",
+    ),
+    Case(
+        "utf8-fabric-config",
+        (*REACH_MOCK[:2], "fabric", *REACH_MOCK[3:], "--config", "sheet.yaml"),
+        "fabric config sheet.yaml is not UTF-8 text (byte 16)",
+        {"sheet.yaml": NOT_UTF8},
+        "sheet.yaml in Latin-1",
+    ),
+    Case(
+        "utf8-experiment-fabric-config",
+        ("experiment", "passing", "--quick", "--fabric-config", "sheet.yaml"),
+        "fabric config sheet.yaml is not UTF-8 text (byte 16)",
+        {"sheet.yaml": NOT_UTF8},
+        "sheet.yaml in Latin-1",
+    ),
+    # ---------------------------------------------------------------- crafted files
+    Case(
+        "json-401-digits-plan",
+        ("plan", "--tasks", "tasks.json"),
+        "start: must be [x, y] in metres, finite",
+        {"tasks.json": f'[{{"object": "sphere", "start": [{DIGITS_401}, 0], "target": [0, 0]}}]'},
+        "a coordinate of 401 digits",
+    ),
+    Case(
+        "json-401-digits-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json"),
+        "start: must be [x, y] in metres, finite",
+        {"tasks.json": f'[{{"object": "sphere", "start": [{DIGITS_401}, 0], "target": [0, 0]}}]'},
+        "a coordinate of 401 digits",
+    ),
+    Case(
+        "json-1e400",
+        ("plan", "--tasks", "tasks.json"),
+        "start: must be [x, y] in metres, finite",
+        {"tasks.json": '[{"object": "sphere", "start": [1e400, 0], "target": [0, 0]}]'},
+        "a coordinate 1e400",
+    ),
+    Case(
+        "json-5000-digits",
+        ("plan", "--tasks", "tasks.json"),
+        "tasks file tasks.json is not valid JSON: a number has more than 4300 digits",
+        {"tasks.json": "[" + "1" * 5000 + "]"},
+        "a number of 5000 digits",
+    ),
+    Case(
+        "json-deep-plan",
+        ("plan", "--tasks", "tasks.json"),
+        "tasks file tasks.json is nested too deeply",
+        {"tasks.json": "[" * DEEP + "]" * DEEP},
+        f"lists nested {DEEP} deep",
+    ),
+    Case(
+        "json-deep-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json"),
+        "tasks file tasks.json is nested too deeply",
+        {"tasks.json": "[" * DEEP + "]" * DEEP},
+        f"lists nested {DEEP} deep",
+    ),
+    Case(
+        "yaml-deep-object-file",
+        (*REACH_MOCK, "--object", "ball.yaml"),
+        "object file ball.yaml is nested too deeply",
+        {"ball.yaml": "shape: sphere\nradius: " + "[" * DEEP + "]" * DEEP},
+        f"a value nested {DEEP} deep",
+    ),
+    Case(
+        "yaml-deep-hardware-config",
+        ("hw", "check", "--config", "rig.yaml"),
+        "platform config rig.yaml is nested too deeply",
+        {"rig.yaml": "[" * DEEP + "]" * DEEP},
+        f"lists nested {DEEP} deep",
+    ),
+    Case(
+        "json-duplicate-key",
+        ("plan", "--tasks", "tasks.json"),
+        "not valid JSON: key 'start' is given twice",
+        {"tasks.json": '[{"object": "sphere", "start": [0, 0], "start": [0.5, 0]}]'},
+        "an entry with two starts",
+    ),
+    Case(
+        "yaml-duplicate-key",
+        (*REACH_MOCK, "--object", "ball.yaml"),
+        "not valid YAML (line 3, column 1): key 'radius' is given twice",
+        {"ball.yaml": "shape: sphere\nradius: 0.03\nradius: 0.3\nmass: 0.05\n"},
+        "ball.yaml gives radius twice",
     ),
 )
 
@@ -144,7 +281,8 @@ def test_bad_input(case: Case, tmp_path: Path) -> None:
     assert line.startswith("error: ") and case.needle in line, line
     left = sorted(p.name for p in tmp_path.iterdir())
     assert left == sorted(case.files), f"the command left {left}"
-    assert _documented_rows().get(case.id) == row(case, outcome), "docs/bad-input.md is stale"
+    if _documented_rows().get(case.id) != row(case, outcome):
+        pytest.fail(f"docs/bad-input.md: the row of {case.id} is stale; now {row(case, outcome)}")
 
 
 def test_the_docs_table_has_no_other_cases() -> None:

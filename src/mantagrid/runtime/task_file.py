@@ -53,10 +53,24 @@ class TaskEntry(ConfigModel):
             not isinstance(value, (list, tuple))
             or len(value) != 2
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-            or not all(math.isfinite(float(v)) for v in value)
+            or not all(_finite(v) for v in value)
         ):
-            raise ValueError(f"must be [x, y] in metres, got {value!r}")
+            raise ValueError(f"must be [x, y] in metres, finite numbers, got {_short(value)}")
         return value
+
+
+def _finite(value: float) -> bool:
+    """Whether ``value`` is a finite float (an integer too large for a float is not)."""
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _entry_label(index: int, raw: Any) -> str:
