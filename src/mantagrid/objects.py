@@ -77,6 +77,12 @@ class ObjectSpec:
             raise ObjectSpecError(f"object name {self.name!r} must be non-empty with no spaces")
 
     @property
+    def extent_m(self) -> float:
+        """The object's largest horizontal extent in its default pose, at any yaw: the
+        diameter of :attr:`footprint_radius_m`'s circle (a box's diagonal)."""
+        return 2.0 * self.footprint_radius_m
+
+    @property
     def half_height_m(self) -> float:
         """Height of the centre above a flat support when resting in its default pose."""
         if self.shape == "sphere":
@@ -204,6 +210,8 @@ _SIZE_KEYS = {
     "ellipsoid": {"rx", "ry", "rz", "dx", "dy", "dz"},
 }
 _COMMON_KEYS = {"mass", "mass_g", "friction", "name", "description"}
+_SYNONYMS = (("radius", "diameter"), ("height", "length"), ("rx", "dx"), ("ry", "dy"), ("rz", "dz"))
+"""Keys that set the same dimension: giving both would let one win silently."""
 
 
 class ObjectKeys(ConfigModel):
@@ -359,6 +367,9 @@ def object_from_mapping(
             f"unknown key(s) {', '.join(unknown)} for a {shape}: "
             f"allowed {', '.join(sorted(allowed))}"
         )
+    for first, second in _SYNONYMS:
+        if {first, second} <= given:
+            raise ObjectSpecError(f"{source}: give {first} or {second}, not both")
     size = list(base.size) if base is not None and base.shape == shape else None
     lying = keys.lying if keys.lying is not None else (base.lying if base is not None else False)
     changed = bool(given - {"shape", "name", "description"})

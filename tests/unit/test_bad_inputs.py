@@ -82,6 +82,68 @@ CASES: tuple[Case, ...] = (
         ("surface", "calibrate", "--quick", "--seed", "-1"),
         "--seed: -1 is negative",
     ),
+    # ---------------------------------------------------------------- objects
+    Case(
+        "object-bigger-than-module-surface",
+        (*REACH_MOCK[:2], "surface", *REACH_MOCK[3:], "--object", "sphere:radius=0.5"),
+        "object 'sphere' is 1 m across",
+    ),
+    Case(
+        "object-bigger-than-module-fabric",
+        (*REACH_MOCK[:2], "fabric", *REACH_MOCK[3:], "--object", "sphere:radius=0.3"),
+        "object 'sphere' is 0.6 m across",
+    ),
+    Case(
+        "object-as-big-as-module-small-pitch",
+        ("model", "--pitch", "0.1", "--object", "box:size=0.08,mass=0.1"),
+        "object 'box' is 0.113 m across",
+    ),
+    Case(
+        "object-bigger-than-module-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json"),
+        "entry 0 ('sphere:radius=0.35'): object: object 'sphere' is 0.7 m across",
+        {"tasks.json": tasks({**TASK, "object": "sphere:radius=0.35"})},
+        "a ball 0.7 m across",
+    ),
+    Case(
+        "object-bigger-than-module-plan",
+        ("plan", "--tasks", "tasks.json"),
+        "entry 0 ('sphere:radius=0.35'): object: object 'sphere' is 0.7 m across",
+        {"tasks.json": tasks({**TASK, "object": "sphere:radius=0.35"})},
+        "a ball 0.7 m across",
+    ),
+    Case(
+        "object-spec-key-twice",
+        (*REACH_MOCK, "--object", "sphere:radius=0.03,radius=0.05"),
+        "radius is given twice",
+    ),
+    Case(
+        "object-spec-radius-and-diameter",
+        (*REACH_MOCK, "--object", "sphere:radius=0.03,diameter=0.05,mass=0.05"),
+        "give radius or diameter, not both",
+    ),
+    Case(
+        "object-spec-height-and-length",
+        (*REACH_MOCK, "--object", "cylinder:radius=0.02,height=0.1,length=0.2,mass=0.05"),
+        "give height or length, not both",
+    ),
+    Case(
+        "object-spec-rx-and-dx",
+        (*REACH_MOCK, "--object", "egg:rx=0.03,dx=0.05"),
+        "give rx or dx, not both",
+    ),
+    Case(
+        "overlapping-starts-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json"),
+        "objects 'a' and 'b' overlap at their start points",
+        {
+            "tasks.json": tasks(
+                {**TASK, "name": "a"},
+                {**TASK, "name": "b", "start": [-0.24, 0.25], "target": [0.25, -0.25]},
+            )
+        },
+        "two balls 1 cm apart",
+    ),
     # ---------------------------------------------------------------- files that are not UTF-8
     Case(
         "utf8-plan-tasks",

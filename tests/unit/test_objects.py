@@ -307,3 +307,22 @@ def test_yaml_unknown_base_and_missing_file(tmp_path: Path) -> None:
         load_objects(file)
     with pytest.raises(ObjectSpecError, match="does not exist"):
         load_objects(tmp_path / "missing.yaml")
+
+
+def test_an_object_must_be_smaller_than_a_module() -> None:
+    """The fit rule: the largest horizontal extent (a box's diagonal) below the pitch."""
+    from mantagrid.errors import SceneError
+    from mantagrid.layout import Layout
+    from mantagrid.platform.base import check_fits
+
+    cube = parse_object("box:size=0.1,mass=0.1")
+    assert cube.extent_m == pytest.approx(0.1 * 2**0.5)  # the diagonal, at any yaw
+    assert get_object("cylinder").extent_m == pytest.approx(2 * (0.065**2 + 0.015**2) ** 0.5)
+    check_fits(cube, Layout(1, 1, pitch_m=0.15))
+    with pytest.raises(SceneError, match=r"'box' is 0.141 m across.*side of 0.14 m"):
+        check_fits(cube, Layout(1, 1, pitch_m=0.14))
+    ball = parse_object("sphere:radius=0.25,mass=1")
+    with pytest.raises(SceneError, match=r"0\.5 m across"):  # as wide as the module: refused
+        check_fits(ball, Layout(2, 2))
+    for spec in CATALOGUE.values():  # the paper's objects fit its 0.5 m modules
+        check_fits(spec, Layout(2, 2))

@@ -29,9 +29,12 @@ def model(
     """Build the MuJoCo model of a platform: print its sheet and its size counts."""
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object, with_name
+    from mantagrid.platform.base import check_fits
 
     lay = Layout.from_grid(grid, pitch_m=pitch)
     specs = [resolve_object(text) for text in (obj or [])]
+    for spec in specs:
+        check_fits(spec, lay)
     specs = [with_name(s, f"{s.name}{i}") if len(specs) > 1 else s for i, s in enumerate(specs)]
     from mantagrid.platform import fabric as fabric_backend  # after the checks: no MuJoCo
 

@@ -65,6 +65,7 @@ def _run(
 ) -> None:
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
+    from mantagrid.platform.base import PlacedObject, Scene
     from mantagrid.platform.registry import create_platform
     from mantagrid.runtime.reach import ReachTask
     from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
@@ -73,6 +74,7 @@ def _run(
     layout = Layout.from_grid(grid)
     spec = resolve_object(obj)
     start_xy, target_xy = _task_points(layout, start, target, default_target)
+    Scene((PlacedObject(spec, *start_xy),)).validate_for(layout)  # before the run folder
     requested: dict[str, Any] = {
         "mode": mode,
         "direction": direction,

@@ -42,6 +42,7 @@ def register(app: typer.Typer) -> None:
         """Plan conflict-free module paths and run every object's controllers in parallel."""
         from mantagrid.layout import Layout
         from mantagrid.planning import SeparationPolicy
+        from mantagrid.platform.base import PlacedObject, Scene
         from mantagrid.platform.registry import create_platform
         from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
         from mantagrid.runtime.task_file import load_tasks
@@ -49,6 +50,8 @@ def register(app: typer.Typer) -> None:
 
         layout = Layout.from_grid(grid)
         object_tasks = load_tasks(tasks, layout)
+        # the scene's checks (overlapping starts) before a platform or a run folder
+        Scene(tuple(PlacedObject(t.obj, *t.start) for t in object_tasks)).validate_for(layout)
         SeparationPolicy.parse(policy)  # a bad policy fails before the platform is built
         tuned_reach_config(None, mode=mode, timeout_s=timeout_s)  # fails before a backend
         with create_platform(backend, layout, backend_options(config, fabric)) as platform:

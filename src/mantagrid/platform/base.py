@@ -72,6 +72,21 @@ class PlacedObject:
         return self.spec.name
 
 
+def check_fits(spec: ObjectSpec, layout: Layout) -> None:
+    """Raise :class:`SceneError` unless ``spec`` fits in one module of ``layout``.
+
+    The rule: the object's largest horizontal extent (:attr:`ObjectSpec.extent_m`, at any
+    yaw) must be smaller than a module's side (the grid's pitch). A bigger object always
+    rests on two modules at once: no module can hold it, pass it or position it.
+    """
+    if spec.extent_m >= layout.pitch_m:
+        raise SceneError(
+            f"object {spec.name!r} is {spec.extent_m:.3g} m across (its largest horizontal "
+            f"extent), not smaller than a module's side of {layout.pitch_m:g} m: an object "
+            "must fit in one module"
+        )
+
+
 @dataclass(frozen=True)
 class Scene:
     """What a platform is reset to: objects at their starting points on a level surface."""
@@ -93,8 +108,10 @@ class Scene:
         return tuple(obj.name for obj in self.objects)
 
     def validate_for(self, layout: Layout) -> None:
-        """Raise :class:`SceneError` if an object starts outside the workspace or overlaps."""
+        """Raise :class:`SceneError` if an object does not fit in a module
+        (:func:`check_fits`), starts outside the workspace or overlaps another."""
         for obj in self.objects:
+            check_fits(obj.spec, layout)
             if not layout.contains(obj.x, obj.y):
                 raise SceneError(
                     f"object {obj.name!r} starts at ({obj.x:g}, {obj.y:g}) m, outside the "

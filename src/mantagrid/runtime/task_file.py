@@ -6,7 +6,8 @@ A JSON list, one entry per object::
      {"object": "sphere:radius=0.03", "name": "big", "start": [0.5, 0.5], "target": [0, 0]},
      {"object": "cube", "start": [0.0, 0.0], "parked": true}]
 
-- ``object``: a catalogue name or an object spec (``mantagrid objects``);
+- ``object``: a catalogue name or an object spec (``mantagrid objects``) that fits in one
+  module (:func:`~mantagrid.platform.base.check_fits`);
 - ``name`` (optional): the object's name in plans, logs and results; by default the object's
   own name, and repeated objects are numbered ``-2``, ``-3`` ...; names must be unique;
 - ``start``, ``target``: ``[x, y]`` in metres, inside the workspace;
@@ -30,6 +31,7 @@ from mantagrid.errors import ConfigError, MantagridError, PlanRequestError
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec, resolve_object, with_name
 from mantagrid.planning import PlanTask
+from mantagrid.platform.base import check_fits
 from mantagrid.runtime.parallel import ObjectTask
 
 Point = tuple[float, float]
@@ -107,6 +109,7 @@ def parse_tasks(data: Any, layout: Layout, source: str = "tasks") -> list[Object
         entry = validate(TaskEntry, raw, where)
         try:
             spec = resolve_object(entry.object)
+            check_fits(spec, layout)
         except MantagridError as err:
             raise ConfigError(f"{where}: object: {err}") from None
         name = entry.name
