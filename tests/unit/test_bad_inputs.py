@@ -144,6 +144,28 @@ CASES: tuple[Case, ...] = (
         },
         "two balls 1 cm apart",
     ),
+    # ---------------------------------------------------------------- task files
+    Case(
+        "parked-target-moved-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json"),
+        "parked object starts at (-0.25, 0.25) but its target is (-0.2, 0.2)",
+        {"tasks.json": tasks({**TASK, "target": [-0.2, 0.2], "parked": True})},
+        "a parked object with a target 7 cm away, in its module",
+    ),
+    Case(
+        "parked-target-moved-plan",
+        ("plan", "--tasks", "tasks.json"),
+        "parked object starts at (-0.25, 0.25) but its target is (-0.2, 0.2)",
+        {"tasks.json": tasks({**TASK, "target": [-0.2, 0.2], "parked": True})},
+        "a parked object with a target 7 cm away, in its module",
+    ),
+    Case(
+        "parked-target-elsewhere-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json"),
+        "parked object starts in M0 but its target is in M1",
+        {"tasks.json": tasks({**TASK, "parked": True})},
+        "a parked object with a target in another module",
+    ),
     # ---------------------------------------------------------------- files that are not UTF-8
     Case(
         "utf8-plan-tasks",

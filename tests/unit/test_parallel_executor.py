@@ -7,11 +7,12 @@ from pathlib import Path
 
 import pytest
 
-from mantagrid.errors import ConfigError
+from mantagrid.errors import ConfigError, PlanRequestError
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object, with_name
 from mantagrid.platform.mock import MockConfig, MockPlatform
-from mantagrid.recording import MemoryRecorder
+from mantagrid.recording import MemoryRecorder, read_trajectory
+from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
 from mantagrid.runtime.parallel import ObjectTask, StepClock, run_parallel
 from mantagrid.runtime.reach import ReachConfig
 from mantagrid.runtime.task_file import load_tasks, parse_tasks
@@ -135,3 +136,63 @@ def test_colocated_objects_leave_the_module_to_an_obstacle_or_the_first() -> Non
     assert colocated([("a", 3, False), ("b", 3, False), ("c", None, False)]) == {"b": "a"}
     # two obstacles: one is enough to block the module, the other is left out too
     assert colocated([("a", 0, True), ("b", 0, True), ("c", 0, False)]) == {"b": "a", "c": "a"}
+
+
+def test_a_parked_target_other_than_the_start_is_refused() -> None:
+    """Even in its own module: a parked object does not move (run used to ignore it)."""
+    data = [{"object": "cube", "start": [0, 0], "target": [0.1, 0.1], "parked": True}]
+    with pytest.raises(PlanRequestError, match=r"parked object starts at \(0, 0\) but its target"):
+        parse_tasks(data, LAYOUT)
+    same = [{"object": "cube", "start": [0, 0], "target": [0, 0], "parked": True}]
+    assert parse_tasks(same, LAYOUT)[0].parked
+
+
+def test_only_parked_objects_is_a_trivial_run(tmp_path: Path) -> None:
+    """They stay where they are; the run folder is complete and its summary says so
+    (it used to fail with "run folder has no trajectory parts")."""
+    cube = get_object("cube")
+    tasks = [ObjectTask(cube, (0.0, 0.0), (0.0, 0.0), parked=True)]
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        options = MultiJobOptions(
+            tasks=tasks, config=ReachConfig(), runs_dir=tmp_path, show_progress=False
+        )
+        result, run_dir = run_multi_job(platform, options)
+    assert result.success and result.results == {} and result.makespan == 0
+    parked = result.parked["cube"]
+    assert (parked.outcome, parked.success, parked.transfers) == ("parked", True, 0)
+    assert parked.final_position == pytest.approx((0.0, 0.0), abs=0.01)
+    assert parked.modules_visited == [4]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert [(o["object"], o["outcome"]) for o in summary["objects"]] == [("cube", "parked")]
+    assert json.loads((run_dir / "metadata.json").read_text())["status"] == "completed"
+    assert len(read_trajectory(run_dir)) >= 1
+    assert (run_dir / "trajectory.png").is_file()
+
+
+def test_parked_objects_are_in_the_run_report(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from mantagrid.cli import app
+
+    path = tmp_path / "tasks.json"
+    path.write_text(
+        json.dumps(
+            [
+                {"object": "sphere", "start": [-0.25, 0.25], "target": [0.25, 0.25]},
+                {"object": "cube", "name": "rock", "start": [-0.25, -0.25], "parked": True},
+            ]
+        )
+    )
+    args = ["run", "--backend", "mock", "--tasks", str(path), "--runs-dir", str(tmp_path / "r")]
+    result = CliRunner().invoke(app, [*args, "--json"])
+    assert result.exit_code == 0, result.output
+    rows = {row["object"]: row for row in json.loads(result.stdout)}
+    assert rows["sphere"]["outcome"] == "reached"
+    rock = rows["rock"]
+    assert (rock["outcome"], rock["success"], rock["modules_visited"]) == ("parked", True, [2])
+    x, y = rock["final_position"]  # the neighbour's pass may push it within M2
+    assert Layout(2, 2).module_of(x, y) == 2
+    assert rock["final_error_m"] == pytest.approx(((x + 0.25) ** 2 + (y + 0.25) ** 2) ** 0.5)
+    text = CliRunner().invoke(app, args)
+    assert text.exit_code == 0, text.output
+    assert any(line.startswith("rock") and "parked" in line for line in text.stdout.splitlines())

@@ -70,6 +70,7 @@ def register(app: typer.Typer) -> None:
                 "object": r.object_name,
                 "success": r.success,
                 "final_error_m": r.final_error_m,
+                "final_position": None if r.final_position is None else list(r.final_position),
                 "time_s": r.time_s,
                 "modules_visited": r.modules_visited,
                 "transfers": r.transfers,
@@ -77,18 +78,28 @@ def register(app: typer.Typer) -> None:
                 "outcome": r.outcome,
                 "run_dir": str(run_dir),
             }
-            for r in result.results.values()
+            for r in (*result.results.values(), *result.parked.values())
         ]
         if as_json:
             print_json(report)
         else:
             for row in report:
-                error = "n/a" if row["final_error_m"] is None else f"{row['final_error_m']:.3f} m"
-                typer.echo(
-                    f"{row['object']:<12} {row['outcome']:<18} error {error}  "
-                    + " -> ".join(f"M{m}" for m in row["modules_visited"])
-                )
+                typer.echo(_report_line(row))
             typer.echo(f"makespan {result.makespan} steps, {result.arbitrations} arbitrations")
             typer.echo(f"run folder: {run_dir}")
         if not result.success:
             raise typer.Exit(1)
+
+
+def _report_line(row: dict[str, Any]) -> str:
+    """One object's line of the text report: a moving object's error and route, a parked
+    object's final position (``final_error_m`` is then how far it was pushed)."""
+    route = " -> ".join(f"M{m}" for m in row["modules_visited"])
+    if row["outcome"] == "parked":
+        where = row["final_position"]
+        at = "untracked" if where is None else f"at ({where[0]:+.3f}, {where[1]:+.3f})"
+        moved = "" if row["final_error_m"] is None else f", moved {row['final_error_m']:.3f} m"
+        stayed = "stayed" if row["success"] else "LEFT its module"
+        return f"{row['object']:<12} {'parked':<18} {stayed} {at}{moved}  {route}"
+    error = "n/a" if row["final_error_m"] is None else f"{row['final_error_m']:.3f} m"
+    return f"{row['object']:<12} {row['outcome']:<18} error {error}  {route}"

@@ -16,7 +16,8 @@ platform). Every control period:
    :class:`~mantagrid.recording.recorder.StepRecord` (observation, the command before
    clamping, requests, arbitrations).
 
-The loop ends when no program runs or after ``max_steps`` periods; the programs still
+The loop ends when no program runs (after at least ``min_steps`` periods) or after
+``max_steps`` periods; the programs still
 running then are closed and named in :attr:`Episode.unfinished`. Logging happens here and
 only here: whatever a run records, it records through its recorders.
 """
@@ -152,9 +153,11 @@ def run_episode(
     recorders: Sequence[Recorder] = (),
     compensator: Compensator | None = None,
     supervisor: Supervisor | None = None,
+    min_steps: int = 0,
 ) -> Episode:
     """Run ``programs`` on ``platform`` from ``observation`` until they end (see the module
-    docstring)."""
+    docstring), but for at least ``min_steps`` periods (holding the level command when no
+    program runs: a run of parked objects only still observes them)."""
     hub = _Hub(recorders)
     running = _start(programs)
     results: dict[str, Any] = {}
@@ -183,7 +186,7 @@ def run_episode(
                     entry.generator.close()
                 running = _start(replacement)
                 continue
-        if not running:
+        if not running and steps >= min_steps:
             break
         live_requests = {n: r for n, r in requests.items() if n in running}
         heights, records = mix(live_requests, observation, compensator)

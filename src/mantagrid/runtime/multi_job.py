@@ -74,7 +74,8 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
         table = read_trajectory(w.path)
         tracks = {t.name: object_track(table, t.name)[:, :2] for t in options.tasks}
         verdicts = ", ".join(
-            f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()
+            [f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()]
+            + [f"{n} parked" for n in result.parked]
         )
         plot_top_view(
             platform.layout,

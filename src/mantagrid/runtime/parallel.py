@@ -162,13 +162,17 @@ class MultiResult:
     """Every object's result, the plans used and the arbitration count."""
 
     results: dict[str, ReachResult]
+    """The moving objects' results."""
     plans: list[Plan]
     arbitrations: int
     time_s: float
     events: list[Event] = field(default_factory=list)
+    parked: dict[str, ReachResult] = field(default_factory=dict)
+    """The parked objects' results (outcome ``parked``; success: still in their module)."""
 
     @property
     def success(self) -> bool:
+        """Every moving object reached its target (a run of parked objects only succeeds)."""
         return all(r.success for r in self.results.values())
 
     @property
@@ -176,7 +180,8 @@ class MultiResult:
         return self.plans[0].makespan if self.plans else 0
 
     def to_list(self) -> list[dict[str, Any]]:
-        return [r.to_dict() for r in self.results.values()]
+        """Every object's result, the moving ones first, then the parked ones."""
+        return [r.to_dict() for r in (*self.results.values(), *self.parked.values())]
 
 
 Carried = tuple[int, int, list[int]]
@@ -452,6 +457,7 @@ def run_parallel(
             strategy, supervisor, (platform.limits.lower_m, platform.limits.upper_m)
         ),
         supervisor=supervisor,
+        min_steps=int(math.ceil(config.success.settle_time_s / platform.control_period_s)),
     )
     results = supervisor.results
     for name in names:
@@ -469,6 +475,9 @@ def run_parallel(
         arbitrations=tally.arbitrations,
         time_s=episode.observation.time_s - t0,
         events=tally.events,
+        parked={
+            t.name: _parked(platform.layout, t, episode.observation, t0) for t in tasks if t.parked
+        },
     )
 
 
@@ -502,6 +511,30 @@ def _merge(result: ReachResult, carried: Carried | None) -> ReachResult:
             merged.append(module)
     result.modules_visited = merged
     return result
+
+
+def _parked(layout: Layout, task: ObjectTask, observation: Observation, t0: float) -> ReachResult:
+    """A parked object's result: where it ended, and whether it is still in its module."""
+    pose = observation.objects.get(task.name)
+    start_module = layout.module_of(*task.start)
+    if pose is None or not pose.valid:
+        final, module = None, None
+    else:
+        final, module = pose.xy, layout.module_at(*pose.xy)
+    return ReachResult(
+        object_name=task.name,
+        success=module == start_module,
+        outcome="parked",
+        final_error_m=None if final is None else math.dist(final, task.start),
+        final_position=final,
+        time_s=observation.time_s - t0,
+        modules_visited=[start_module] + ([module] if module not in (None, start_module) else []),
+        transfers=0,
+        retries=0,
+        replans=0,
+        start=task.start,
+        target=task.start,
+    )
 
 
 def _unfinished(

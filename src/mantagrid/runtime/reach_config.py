@@ -30,6 +30,7 @@ Outcome = Literal[
     "replans_exhausted",
     "plan_failed",
     "displaced",
+    "parked",
 ]
 
 LOST_EVENTS = frozenset({"object_off_platform", "object_below_fabric"})

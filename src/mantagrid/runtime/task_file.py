@@ -12,7 +12,7 @@ A JSON list, one entry per object::
   own name, and repeated objects are numbered ``-2``, ``-3`` ...; names must be unique;
 - ``start``, ``target``: ``[x, y]`` in metres, inside the workspace;
 - ``parked`` (optional, default false): the object stays where it is and blocks its module;
-  it may leave out ``target``, and a target in another module is refused.
+  it may leave out ``target``, and a target other than its start is refused.
 
 Every error names the entry (its index and name) and the key.
 """
@@ -94,6 +94,12 @@ def _task(entry: TaskEntry, spec: ObjectSpec, layout: Layout, where: str) -> Obj
         raise PlanRequestError(
             f"{where}: parked object starts in M{first} but its target is in M{last}; "
             "a parked object does not move"
+        )
+    if entry.parked and target != entry.start:
+        (x, y), (tx, ty) = entry.start, target
+        raise PlanRequestError(
+            f"{where}: parked object starts at ({x:g}, {y:g}) but its target is "
+            f"({tx:g}, {ty:g}); a parked object does not move (leave out target)"
         )
     return ObjectTask(spec, entry.start, target, entry.parked)
 
