@@ -43,7 +43,8 @@ class Case:
     needle: str
     """A substring of the one-line error."""
     files: Mapping[str, str | bytes] = field(default_factory=dict)
-    """Files created in the (otherwise empty) working folder before the command."""
+    """Files created in the (otherwise empty) working folder before the command; a name
+    ending in ``/`` is an empty folder."""
     about: str = ""
     """What the files hold, for the docs table."""
     code: int = ERROR_EXIT_CODE
@@ -143,6 +144,84 @@ CASES: tuple[Case, ...] = (
             )
         },
         "two balls 1 cm apart",
+    ),
+    # ---------------------------------------------------------------- output paths
+    Case(
+        "model-xml-is-a-folder",
+        ("model", "--grid", "1x1", "--xml", "out"),
+        "--xml out is a folder: give the name of a file to write",
+        {"out/": ""},
+        "out is a folder",
+    ),
+    Case(
+        "model-xml-under-a-file",
+        ("model", "--grid", "1x1", "--xml", "notes.txt/model.xml"),
+        "--xml notes.txt/model.xml cannot be written: notes.txt is a file, not a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
+        "experiment-out-is-a-file",
+        ("experiment", "passing", "--quick", "--out", "notes.txt"),
+        "--out notes.txt is a file: give a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
+        "surface-validate-out-is-a-file",
+        ("surface", "validate", "--quick", "--out", "notes.txt"),
+        "--out notes.txt is a file: give a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
+        "surface-calibrate-out-is-a-folder",
+        ("surface", "calibrate", "--quick", "--out", "out"),
+        "--out out is a folder: give the name of a file to write",
+        {"out/": ""},
+        "out is a folder",
+    ),
+    Case(
+        "surface-calibrate-figure-is-a-folder",
+        ("surface", "calibrate", "--quick", "--out", "params.yaml"),
+        "--out (its figure) params.png is a folder",
+        {"params.png/": ""},
+        "params.png is a folder",
+    ),
+    Case(
+        "fabric-calibrate-out-is-a-file",
+        ("fabric", "calibrate", "--quick", "--out", "notes.txt"),
+        "--out notes.txt is a file: give a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
+        "runs-dir-is-a-file-reach",
+        (*REACH_MOCK, "--runs-dir", "notes.txt"),
+        "--runs-dir notes.txt is a file: give a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
+        "runs-dir-is-a-file-demo",
+        ("demo", "--runs-dir", "notes.txt"),
+        "--runs-dir notes.txt is a file: give a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
+        "runs-dir-is-a-file-run",
+        ("run", "--backend", "mock", "--tasks", "tasks.json", "--runs-dir", "notes.txt"),
+        "--runs-dir notes.txt is a file: give a folder",
+        {"notes.txt": "x", "tasks.json": tasks(TASK)},
+        "notes.txt is a file",
+    ),
+    Case(
+        "runs-dir-under-a-file",
+        (*REACH_MOCK, "--runs-dir", "notes.txt/runs"),
+        "--runs-dir notes.txt/runs cannot be written: notes.txt is a file, not a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
     ),
     # ---------------------------------------------------------------- task files
     Case(
@@ -314,7 +393,9 @@ def run_case(case: Case, folder: Path) -> Outcome:
     for name, content in case.files.items():
         path = folder / name
         path.parent.mkdir(parents=True, exist_ok=True)
-        if isinstance(content, bytes):
+        if name.endswith("/"):
+            path.mkdir()
+        elif isinstance(content, bytes):
             path.write_bytes(content)
         else:
             path.write_text(content, encoding="utf-8")
@@ -364,7 +445,7 @@ def test_bad_input(case: Case, tmp_path: Path) -> None:
     line = outcome.stderr[0]
     assert line.startswith("error: ") and case.needle in line, line
     left = sorted(p.name for p in tmp_path.iterdir())
-    assert left == sorted(case.files), f"the command left {left}"
+    assert left == sorted(name.rstrip("/") for name in case.files), f"the command left {left}"
     if _documented_rows().get(case.id) != row(case, outcome):
         pytest.fail(f"docs/bad-input.md: the row of {case.id} is stale; now {row(case, outcome)}")
 

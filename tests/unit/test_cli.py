@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -141,3 +142,12 @@ def test_model_reports_the_sheet_and_sizes() -> None:
     taut = json.loads(run_cli("model", "--grid", "1x1", "--json").stdout)  # the default sheet
     assert taut["sheet"]["kind"] == "taut" and taut["nflexvert"] == 49
     assert taut["sheet"]["cloth_m"] == [0.7, 0.7]  # the span and a 0.1 m margin
+
+
+@pytest.mark.sim
+def test_model_xml_into_a_missing_folder(tmp_path: Path) -> None:
+    """The folders of --xml are created (it used to be a FileNotFoundError traceback)."""
+    xml = tmp_path / "new" / "model.xml"
+    result = run_cli("model", "--grid", "1x1", "--xml", str(xml))
+    assert result.returncode == 0, result.stderr
+    assert xml.read_text().startswith("<mujoco")

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from mantagrid.errors import ConfigError
+from mantagrid.outputs import check_output_folder
 
 GridOption = Annotated[str, typer.Option("--grid", help="modules as ROWSxCOLS, e.g. 2x2")]
 PitchOption = Annotated[float, typer.Option("--pitch", help="actuator spacing in metres")]
@@ -29,6 +31,17 @@ def seed_option(help_text: str = "seed of the run's random numbers") -> Any:
 
 
 SeedOption = Annotated[int, seed_option("seed of tracker noise and dither")]
+
+
+def _check_runs_dir(value: Path) -> Path:
+    return check_output_folder(value, "--runs-dir")
+
+
+RunsOption = Annotated[
+    Path,
+    typer.Option("--runs-dir", help="where run folders go", callback=_check_runs_dir),
+]
+"""``--runs-dir``, checked before any work (:func:`mantagrid.outputs.check_output_folder`)."""
 FabricOption = Annotated[
     str | None,
     typer.Option(

@@ -51,10 +51,12 @@ def register(app: typer.Typer) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
         from mantagrid.errors import ConfigError
         from mantagrid.experiments.options import BACKENDS
+        from mantagrid.outputs import check_output_folder
 
         if backend not in BACKENDS:
             raise ConfigError(f"experiments run on the fabric or surface backend, not {backend!r}")
         folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
+        check_output_folder(folder, "--out")
         run_and_print(
             name,
             quick=quick,

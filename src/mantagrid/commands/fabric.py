@@ -42,6 +42,9 @@ def calibrate(
 
     if jobs < 1 or seeds < 1 or sweeps < 0:
         raise ConfigError("--jobs and --seeds must be at least 1, --sweeps at least 0")
+    from mantagrid.outputs import check_output_folder
+
+    check_output_folder(out, "--out")
     from mantagrid.calibration.fabric import (
         QUICK_SPACE,
         SPACE,

@@ -29,7 +29,11 @@ def model(
     """Build the MuJoCo model of a platform: print its sheet and its size counts."""
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object, with_name
+    from mantagrid.outputs import check_output_file
     from mantagrid.platform.base import check_fits
+
+    if xml is not None:
+        check_output_file(xml, "--xml")
 
     lay = Layout.from_grid(grid, pitch_m=pitch)
     specs = [resolve_object(text) for text in (obj or [])]
@@ -43,7 +47,8 @@ def model(
     spec, _ = fabric_backend.build_spec(lay, config, specs, progress)
     built = fabric_backend.build_model(lay, config, specs)
     if xml is not None:
-        xml.write_text(spec.to_xml())
+        xml.parent.mkdir(parents=True, exist_ok=True)
+        xml.write_text(spec.to_xml(), encoding="utf-8")
     sheet = fabric_backend.sheet_summary(built.sheet)
     if isinstance(config.fabric, fabric_backend.DrapedSheet):
         sheet["slack_ratio"] = config.fabric.slack_ratio

@@ -11,6 +11,7 @@ from mantagrid.commands.common import (
     FabricOption,
     GridOption,
     JsonOption,
+    RunsOption,
     SeedOption,
     backend_options,
     parse_point,
@@ -29,7 +30,6 @@ DirectionOption = Annotated[
     str, typer.Option("--direction", help="where objects cross a boundary: center, left, right")
 ]
 TimeoutOption = Annotated[float, typer.Option("--timeout-s", help="give up after this (sim) time")]
-RunsOption = Annotated[Path, typer.Option("--runs-dir", help="where run folders go")]
 VideoOption = Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")]
 BackendOption = Annotated[
     str, typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware")

@@ -11,6 +11,7 @@ from mantagrid.commands.common import (
     FabricOption,
     GridOption,
     JsonOption,
+    RunsOption,
     SeedOption,
     backend_options,
     print_json,
@@ -30,7 +31,7 @@ def register(app: typer.Typer) -> None:
         mode: Annotated[str, typer.Option("--mode", help="timed or closed-loop")] = "closed-loop",
         seed: SeedOption = 0,
         timeout_s: Annotated[float, typer.Option("--timeout-s")] = 120.0,
-        runs_dir: Annotated[Path, typer.Option("--runs-dir")] = Path("runs"),
+        runs_dir: RunsOption = Path("runs"),
         backend: Annotated[
             str,
             typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware"),

@@ -39,9 +39,12 @@ def calibrate(
     from mantagrid.calibration.surface import calibration_figure
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
+    from mantagrid.outputs import check_output_file
     from mantagrid.surface.fit import ShapeSearch
     from mantagrid.surface.params import save_params
 
+    check_output_file(out, "--out")
+    check_output_file(out.with_suffix(".png"), "--out (its figure)")
     layout = Layout.from_grid(grid)
     names = [name.strip() for name in objects.split(",") if name.strip()]
     if quick:
@@ -98,9 +101,11 @@ def validate(
 ) -> None:
     """Run the same scenarios on the fabric and the surface backends and compare them."""
     from mantagrid.commands.experiment import run_and_print
+    from mantagrid.outputs import check_output_folder
 
     name = "surface-validation"
     folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
+    check_output_folder(folder, "--out")
     run_and_print(
         name,
         quick=quick,
