@@ -12,13 +12,19 @@ from __future__ import annotations
 import json
 from collections.abc import Collection, Mapping
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, Strict, ValidationError
 
 from mantagrid.errors import ConfigError
 
 Model = TypeVar("Model", bound=BaseModel)
+
+Number = Annotated[float, Strict()]
+"""A number in a config: an int or a float, never a boolean (pydantic's lax mode reads
+``true`` as 1) or a string."""
+Integer = Annotated[int, Strict()]
+"""An integer in a config: never a boolean, a float or a string."""
 
 
 class ConfigModel(BaseModel):

@@ -27,7 +27,10 @@ from typer.testing import CliRunner
 from mantagrid.cli import ERROR_EXIT_CODE, app, error_line
 from mantagrid.errors import MantagridError
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "bad-input.md"
+ROOT = Path(__file__).resolve().parents[2]
+DOC = ROOT / "docs" / "bad-input.md"
+RIG = (ROOT / "examples" / "hardware" / "platform-2x2.yaml").read_text(encoding="utf-8")
+"""The example platform YAML (valid)."""
 START, END = "<!-- cases:start -->", "<!-- cases:end -->"
 
 TASK = {"object": "sphere", "start": [-0.25, 0.25], "target": [0.25, 0.25]}
@@ -144,6 +147,21 @@ CASES: tuple[Case, ...] = (
             )
         },
         "two balls 1 cm apart",
+    ),
+    # ---------------------------------------------------------------- hardware config
+    Case(
+        "hardware-poll-rate-true",
+        ("hw", "check", "--config", "rig.yaml"),
+        "poll_rate_hz: Input should be a valid number",
+        {"rig.yaml": RIG.replace("poll_rate_hz: 20", "poll_rate_hz: true")},
+        "the example platform YAML with poll_rate_hz: true",
+    ),
+    Case(
+        "hardware-port-true",
+        ("hw", "check", "--config", "rig.yaml"),
+        "mocap.data_port: Input should be a valid integer",
+        {"rig.yaml": RIG.replace("data_port: 1511", "data_port: yes")},
+        "the example platform YAML with data_port: yes",
     ),
     # ---------------------------------------------------------------- output paths
     Case(

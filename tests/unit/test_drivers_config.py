@@ -165,3 +165,124 @@ def test_config_is_frozen() -> None:
     assert isinstance(config, HardwareConfig)
     with pytest.raises(ValueError):
         config.boards[0].axes[0].actuator = 5  # type: ignore[misc]
+
+
+KEY = object()
+"""In a leaf's path: the dict's first key itself (not its value)."""
+
+
+def _numeric_leaves(annotation: Any, path: tuple[Any, ...]) -> list[tuple[Any, ...]]:
+    """Paths of every number in a field's type (descending into models and containers)."""
+    import types
+    import typing
+
+    from pydantic import BaseModel
+
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if origin is typing.Annotated:
+        return _numeric_leaves(args[0], path)
+    if annotation in (int, float):
+        return [path]
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return [
+            leaf
+            for name, info in annotation.model_fields.items()
+            for leaf in _numeric_leaves(info.annotation, (*path, name))
+        ]
+    if origin is typing.Literal:
+        return [path] if all(isinstance(a, int) for a in args) else []
+    if origin in (typing.Union, types.UnionType):
+        found = [leaf for a in args for leaf in _numeric_leaves(a, path)]
+        return list(dict.fromkeys(found))
+    if origin is tuple:
+        return [leaf for i, a in enumerate(args) for leaf in _numeric_leaves(a, (*path, i))]
+    if origin is list:
+        return _numeric_leaves(args[0], (*path, 0))
+    if origin is dict:
+        keys = [(*path, KEY)] if _numeric_leaves(args[0], ()) else []
+        return keys + _numeric_leaves(args[1], (*path, None))
+    return []
+
+
+def _with_true_at(data: Any, path: tuple[Any, ...]) -> None:
+    """Put ``True`` at ``path`` (None: the dict's first key; KEY: that key itself)."""
+    node = data
+    for i, part in enumerate(path[:-1]):
+        if path[i + 1] is KEY:
+            first = next(iter(node[part]))
+            node[part] = {True if k == first else k: v for k, v in node[part].items()}
+            return
+        if part is None:
+            part = next(iter(node))
+        if isinstance(node, dict) and part not in node:
+            node[part] = {}
+        node = node[part]
+    last = path[-1]
+    if last is None:
+        last = next(iter(node))
+    node[last] = True
+
+
+def _platform_leaves() -> list[tuple[Any, ...]]:
+    from mantagrid.mocap.tracker import MocapConfig
+    from mantagrid.platform.hardware.config import PlatformSettings
+
+    leaves: list[tuple[Any, ...]] = []
+    for model, prefix in (
+        (HardwareConfig, ()),  # boards, their axes, timeouts (mocap and platform: below)
+        (PlatformSettings, ("platform",)),
+        (MocapConfig, ("mocap",)),
+    ):
+        for name, info in model.model_fields.items():
+            leaves += _numeric_leaves(info.annotation, (*prefix, name))
+    return sorted(set(leaves), key=repr)
+
+
+def _lists(value: Any) -> Any:
+    """YAML's view: tuples as lists (so that leaves can be replaced)."""
+    if isinstance(value, dict):
+        return {k: _lists(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_lists(v) for v in value]
+    return value
+
+
+PLATFORM_LEAVES = _platform_leaves()
+
+
+def test_every_number_of_the_platform_yaml_is_found() -> None:
+    """The walk below finds the numbers it is meant to (so the test covers them all)."""
+    named = {
+        ".".join("*" if p is None else "KEY" if p is KEY else str(p) for p in leaf)
+        for leaf in PLATFORM_LEAVES
+    }
+    for expected in (
+        "poll_rate_hz",
+        "watchdog_s",
+        "timeouts.retries",
+        "boards.0.baud",
+        "boards.0.axes.KEY",
+        "boards.0.axes.*.direction",
+        "boards.0.axes.*.soft_limits_m.1",
+        "platform.pitch_m",
+        "mocap.data_port",
+        "mocap.objects.*",
+        "mocap.calibration.rotation.2.1",
+        "mocap.calibration.scale",
+    ):
+        assert expected in named, sorted(named)
+    assert len(PLATFORM_LEAVES) > 30
+
+
+@pytest.mark.parametrize("leaf", PLATFORM_LEAVES, ids=[repr(leaf) for leaf in PLATFORM_LEAVES])
+def test_a_boolean_is_not_a_number(leaf: tuple[Any, ...]) -> None:
+    """``poll_rate_hz: true`` used to read as 1 Hz (pydantic's lax bool-to-number)."""
+    from mantagrid.platform.hardware.config import parse_platform_config
+
+    data = _lists(yaml.safe_load(EXAMPLE.read_text()))
+    parse_platform_config(copy.deepcopy(data))  # the example itself is fine
+    _with_true_at(data, leaf)
+    with pytest.raises(HardwareConfigError) as error:
+        parse_platform_config(data)
+    field = next(p for p in reversed(leaf) if isinstance(p, str))
+    assert field in str(error.value), str(error.value)

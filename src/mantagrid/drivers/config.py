@@ -31,7 +31,13 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from mantagrid.configuration import ConfigModel, describe_validation_error, read_yaml
+from mantagrid.configuration import (
+    ConfigModel,
+    Integer,
+    Number,
+    describe_validation_error,
+    read_yaml,
+)
 from mantagrid.errors import HardwareConfigError
 from mantagrid.layout import Layout
 
@@ -47,26 +53,33 @@ DEFAULT_BAUD = 115200
 class AxisConfig(ConfigModel):
     """One axis of a board: which actuator it drives and how it is calibrated."""
 
-    actuator: int = Field(ge=0, description="Actuator id (row-major, see mantagrid.layout)")
-    metres_per_rev: float = Field(
+    actuator: Integer = Field(ge=0, description="Actuator id (row-major, see mantagrid.layout)")
+    metres_per_rev: Number = Field(
         0.04, ge=0.001, le=2.0, description="Carriage travel per motor revolution (m)"
     )
     direction: Literal[1, -1] = Field(
         1, description="+1 if the AS5600 angle grows when the carriage goes up, else -1"
     )
-    offset_m: float = Field(
+    offset_m: Number = Field(
         -HARDWARE_STROKE_M / 2,
         ge=-1.0,
         le=1.0,
         description="Platform height = hardware position + offset_m",
     )
-    soft_limits_m: tuple[float, float] = Field(
+    soft_limits_m: tuple[Number, Number] = Field(
         (0.005, 0.395), description="[lower, upper] hardware position the board may go to (m)"
     )
 
+    @field_validator("direction", mode="before")
+    @classmethod
+    def _no_boolean_direction(cls, value: Any) -> Any:
+        if isinstance(value, bool):
+            raise ValueError("must be 1 or -1, not a boolean")
+        return value
+
     @field_validator("soft_limits_m")
     @classmethod
-    def _limits_ordered(cls, value: tuple[float, float]) -> tuple[float, float]:
+    def _limits_ordered(cls, value: tuple[Number, Number]) -> tuple[Number, Number]:
         lower, upper = value
         if not lower < upper:
             raise ValueError(f"lower limit {lower:g} m must be below upper limit {upper:g} m")
@@ -96,12 +109,19 @@ class BoardConfig(ConfigModel):
 
     id: str = Field(pattern=r"^[A-Za-z0-9_-]{1,8}$", description="Board id stored on the board")
     port: str = Field(min_length=1, description="Device path or pyserial URL")
-    baud: int = Field(DEFAULT_BAUD, gt=0, le=4_000_000)
+    baud: Integer = Field(DEFAULT_BAUD, gt=0, le=4_000_000)
     resets_on_open: bool = Field(
         True,
         description="The board resets when the port opens (an Uno does): wait for READY",
     )
     axes: dict[int, AxisConfig] = Field(min_length=1)
+
+    @field_validator("axes", mode="before")
+    @classmethod
+    def _no_boolean_axis(cls, value: Any) -> Any:
+        if isinstance(value, Mapping) and any(isinstance(k, bool) for k in value):
+            raise ValueError("axis indices must be integers 0, 1, 2 (not true or false)")
+        return value
 
     @field_validator("axes")
     @classmethod
@@ -117,9 +137,9 @@ class BoardConfig(ConfigModel):
 class TimeoutConfig(ConfigModel):
     """How long the driver waits on a board, and how often it tries again."""
 
-    ready_s: float = Field(3.0, gt=0.0, le=60.0, description="Wait for READY after opening")
-    reply_s: float = Field(0.25, gt=0.0, le=10.0, description="Wait for one reply")
-    retries: int = Field(2, ge=0, le=10, description="Extra attempts after a timeout")
+    ready_s: Number = Field(3.0, gt=0.0, le=60.0, description="Wait for READY after opening")
+    reply_s: Number = Field(0.25, gt=0.0, le=10.0, description="Wait for one reply")
+    retries: Integer = Field(2, ge=0, le=10, description="Extra attempts after a timeout")
 
 
 class HardwareConfig(ConfigModel):
@@ -127,8 +147,8 @@ class HardwareConfig(ConfigModel):
 
     boards: list[BoardConfig] = Field(min_length=1)
     timeouts: TimeoutConfig = TimeoutConfig()
-    watchdog_s: float = Field(0.5, ge=0.05, le=60.0, description="Board command watchdog")
-    poll_rate_hz: float = Field(20.0, ge=0.5, le=1000.0, description="State polling rate")
+    watchdog_s: Number = Field(0.5, ge=0.05, le=60.0, description="Board command watchdog")
+    poll_rate_hz: Number = Field(20.0, ge=0.5, le=1000.0, description="State polling rate")
     mocap: Any = Field(None, description="Motion-capture settings (validated elsewhere)")
     platform: Any = Field(None, description="Platform settings (validated elsewhere)")
 

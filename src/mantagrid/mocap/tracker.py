@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
-from mantagrid.configuration import ConfigModel
+from mantagrid.configuration import ConfigModel, Integer, Number
 from mantagrid.errors import ConfigError, HardwareConfigError, MocapError, NatNetError
 from mantagrid.mocap.natnet.client import (
     NatNetClient,
@@ -43,7 +43,9 @@ from mantagrid.mocap.natnet.client import (
 from mantagrid.mocap.natnet.protocol import RigidBodyPose, Version
 from mantagrid.platform.base import FloatArray, TrackedPose
 
-Matrix3 = tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float]]
+Matrix3 = tuple[
+    tuple[Number, Number, Number], tuple[Number, Number, Number], tuple[Number, Number, Number]
+]
 
 Y_UP_TO_Z_UP: Matrix3 = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
 """Motive (Y up) to platform (Z up): x_p = x_m, y_p = -z_m, z_p = y_m (det +1)."""
@@ -55,8 +57,8 @@ class MocapCalibration(ConfigModel):
     """The transform from the mocap frame to the platform frame."""
 
     rotation: Matrix3 = Field(Y_UP_TO_Z_UP, description="3x3 proper rotation C, row-major")
-    scale: float = Field(1.0, gt=0.0, le=1000.0, description="e.g. 0.001 if Motive sends mm")
-    translation_m: tuple[float, float, float] = Field(
+    scale: Number = Field(1.0, gt=0.0, le=1000.0, description="e.g. 0.001 if Motive sends mm")
+    translation_m: tuple[Number, Number, Number] = Field(
         (0.0, 0.0, 0.0), description="platform position of the mocap origin"
     )
 
@@ -78,7 +80,7 @@ class MocapCalibration(ConfigModel):
 
     @field_validator("translation_m")
     @classmethod
-    def _finite(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+    def _finite(cls, value: tuple[Number, Number, Number]) -> tuple[Number, Number, Number]:
         if not all(math.isfinite(v) for v in value):
             raise ValueError("the calibration translation must be finite")
         return value
@@ -119,19 +121,19 @@ class MocapConfig(ConfigModel):
     local_address: str = Field(
         "127.0.0.1", description="this PC's interface (joins the multicast group on it)"
     )
-    command_port: int = Field(1510, ge=1, le=65535)
-    data_port: int = Field(1511, ge=1, le=65535)
+    command_port: Integer = Field(1510, ge=1, le=65535)
+    data_port: Integer = Field(1511, ge=1, le=65535)
     multicast_group: str | None = Field(
         None, description="e.g. 239.255.42.99 (Motive's default); None: unicast"
     )
     natnet_version: str | None = Field(None, description="e.g. '3.1'; None: from the server")
-    objects: dict[str, int | str] = Field(
+    objects: dict[str, Integer | str] = Field(
         min_length=1, description="object name -> rigid body id (int) or Motive name (str)"
     )
     calibration: MocapCalibration = MocapCalibration()
-    staleness_limit_s: float = Field(0.05, gt=0.0, le=10.0)
-    connect_timeout_s: float = Field(2.0, gt=0.0, le=60.0)
-    first_frame_timeout_s: float = Field(2.0, gt=0.0, le=60.0)
+    staleness_limit_s: Number = Field(0.05, gt=0.0, le=10.0)
+    connect_timeout_s: Number = Field(2.0, gt=0.0, le=60.0)
+    first_frame_timeout_s: Number = Field(2.0, gt=0.0, le=60.0)
 
     @field_validator("server_address", "local_address")
     @classmethod

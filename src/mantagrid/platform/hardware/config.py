@@ -27,7 +27,7 @@ from typing import Any, Literal
 
 from pydantic import Field, ValidationError
 
-from mantagrid.configuration import ConfigModel, describe_validation_error
+from mantagrid.configuration import ConfigModel, Number, describe_validation_error
 from mantagrid.drivers.config import (
     HardwareConfig,
     parse_hardware_config,
@@ -45,11 +45,11 @@ class PlatformSettings(ConfigModel):
     """The ``platform:`` section: geometry, pacing, homing, reset checks."""
 
     grid: str = Field("2x2", description="modules as ROWSxCOLS")
-    pitch_m: float = Field(DEFAULT_PITCH_M, description="actuator spacing (m)")
-    rest_height_m: float = Field(
+    pitch_m: Number = Field(DEFAULT_PITCH_M, description="actuator spacing (m)")
+    rest_height_m: Number = Field(
         DEFAULT_REST_HEIGHT_M, gt=0.0, le=5.0, description="surface height at rest (m)"
     )
-    control_period_s: float = Field(
+    control_period_s: Number = Field(
         DEFAULT_CONTROL_PERIOD_S, ge=0.02, le=1.0, description="one apply() (s)"
     )
     pace: bool = Field(
@@ -57,7 +57,7 @@ class PlatformSettings(ConfigModel):
         description="hold every apply() to control_period_s of wall-clock time; false only "
         "for tests and benchmarks (apply returns as soon as the boards answered)",
     )
-    overrun_tolerance_s: float = Field(
+    overrun_tolerance_s: Number = Field(
         0.01, ge=0.0, le=1.0, description="lateness above which a period counts as overrun"
     )
     homing: HomingMethod = Field(
@@ -65,18 +65,18 @@ class PlatformSettings(ConfigModel):
         description="position reference at connect: stall (sensorless, drive to the bottom "
         "stop), zero (declare the carriages at zero_position_m), none (already homed)",
     )
-    zero_position_m: float = Field(
+    zero_position_m: Number = Field(
         0.2, ge=0.0, le=0.4, description="homing: zero - hardware position of every carriage"
     )
-    homing_timeout_s: float = Field(30.0, gt=0.0, le=600.0)
-    level_tolerance_m: float = Field(
+    homing_timeout_s: Number = Field(30.0, gt=0.0, le=600.0)
+    level_tolerance_m: Number = Field(
         0.002, gt=0.0, le=0.05, description="reset: every actuator within this of rest"
     )
-    level_timeout_s: float = Field(10.0, gt=0.0, le=120.0, description="reset: wait to level")
-    tracking_timeout_s: float = Field(
+    level_timeout_s: Number = Field(10.0, gt=0.0, le=120.0, description="reset: wait to level")
+    tracking_timeout_s: Number = Field(
         1.0, gt=0.0, le=60.0, description="reset: wait for every scene object to be tracked"
     )
-    start_tolerance_m: float = Field(
+    start_tolerance_m: Number = Field(
         0.05,
         gt=0.0,
         le=1.0,
