@@ -123,7 +123,11 @@ def parse_tasks(data: Any, layout: Layout, source: str = "tasks") -> list[Object
             used[spec.name] = used.get(spec.name, 0) + 1
             count = used[spec.name]
             name = spec.name if count == 1 else f"{spec.name}-{count}"
-        tasks.append(_task(entry, with_name(spec, name), layout, where))
+        try:
+            named = with_name(spec, name)
+        except MantagridError as err:
+            raise ConfigError(f"{where}: name: {err}") from None
+        tasks.append(_task(entry, named, layout, where))
     names = [t.name for t in tasks]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
