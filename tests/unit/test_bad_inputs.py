@@ -98,7 +98,7 @@ CASES: tuple[Case, ...] = (
         "object 'sphere' is 0.6 m across",
     ),
     Case(
-        "object-as-big-as-module-small-pitch",
+        "object-bigger-than-module-model",
         ("model", "--pitch", "0.1", "--object", "box:size=0.08,mass=0.1"),
         "object 'box' is 0.113 m across",
     ),
