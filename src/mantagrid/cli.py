@@ -119,8 +119,16 @@ def objects(as_json: JsonOption = False) -> None:
 register_all(app)
 
 
+ERROR_EXIT_CODE = 2
+"""The exit status of a :class:`~mantagrid.errors.MantagridError` (bad input)."""
+
 TYPER_INTERRUPT_STATUS = 130
 """The status Typer exits with when a ``KeyboardInterrupt`` ends a command."""
+
+
+def error_line(err: MantagridError) -> str:
+    """What the command prints for ``err``: ``error: <message>`` on one line."""
+    return "error: " + " ".join(str(err).split())
 
 
 def main() -> None:
@@ -130,8 +138,8 @@ def main() -> None:
         try:
             app()  # standalone: usage errors print their own message and exit
         except MantagridError as err:
-            typer.echo(f"error: {err}", err=True)
-            sys.exit(2)
+            typer.echo(error_line(err), err=True)
+            sys.exit(ERROR_EXIT_CODE)
         except KeyboardInterrupt as exc:  # stopped outside a command's body
             typer.echo(f"interrupted by {signal_name(signal_of(exc))}", err=True)
             sys.exit(exit_status(exc))

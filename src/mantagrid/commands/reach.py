@@ -11,6 +11,8 @@ from mantagrid.commands.common import (
     FabricOption,
     GridOption,
     JsonOption,
+    RunsOption,
+    SeedOption,
     backend_options,
     parse_point,
     print_json,
@@ -27,9 +29,7 @@ ModeOption = Annotated[
 DirectionOption = Annotated[
     str, typer.Option("--direction", help="where objects cross a boundary: center, left, right")
 ]
-SeedOption = Annotated[int, typer.Option("--seed", help="seed of tracker noise and dither")]
 TimeoutOption = Annotated[float, typer.Option("--timeout-s", help="give up after this (sim) time")]
-RunsOption = Annotated[Path, typer.Option("--runs-dir", help="where run folders go")]
 VideoOption = Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")]
 BackendOption = Annotated[
     str, typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware")
@@ -65,6 +65,7 @@ def _run(
 ) -> None:
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
+    from mantagrid.platform.base import PlacedObject, Scene
     from mantagrid.platform.registry import create_platform
     from mantagrid.runtime.reach import ReachTask
     from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
@@ -73,6 +74,7 @@ def _run(
     layout = Layout.from_grid(grid)
     spec = resolve_object(obj)
     start_xy, target_xy = _task_points(layout, start, target, default_target)
+    Scene((PlacedObject(spec, *start_xy),)).validate_for(layout)  # before the run folder
     requested: dict[str, Any] = {
         "mode": mode,
         "direction": direction,

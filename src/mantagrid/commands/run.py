@@ -11,6 +11,8 @@ from mantagrid.commands.common import (
     FabricOption,
     GridOption,
     JsonOption,
+    RunsOption,
+    SeedOption,
     backend_options,
     print_json,
 )
@@ -27,9 +29,9 @@ def register(app: typer.Typer) -> None:
             str, typer.Option("--policy", help="same-module, edge-adjacent or diagonal")
         ] = "same-module",
         mode: Annotated[str, typer.Option("--mode", help="timed or closed-loop")] = "closed-loop",
-        seed: Annotated[int, typer.Option("--seed")] = 0,
+        seed: SeedOption = 0,
         timeout_s: Annotated[float, typer.Option("--timeout-s")] = 120.0,
-        runs_dir: Annotated[Path, typer.Option("--runs-dir")] = Path("runs"),
+        runs_dir: RunsOption = Path("runs"),
         backend: Annotated[
             str,
             typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware"),
@@ -41,6 +43,7 @@ def register(app: typer.Typer) -> None:
         """Plan conflict-free module paths and run every object's controllers in parallel."""
         from mantagrid.layout import Layout
         from mantagrid.planning import SeparationPolicy
+        from mantagrid.platform.base import PlacedObject, Scene
         from mantagrid.platform.registry import create_platform
         from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
         from mantagrid.runtime.task_file import load_tasks
@@ -48,6 +51,8 @@ def register(app: typer.Typer) -> None:
 
         layout = Layout.from_grid(grid)
         object_tasks = load_tasks(tasks, layout)
+        # the scene's checks (overlapping starts) before a platform or a run folder
+        Scene(tuple(PlacedObject(t.obj, *t.start) for t in object_tasks)).validate_for(layout)
         SeparationPolicy.parse(policy)  # a bad policy fails before the platform is built
         tuned_reach_config(None, mode=mode, timeout_s=timeout_s)  # fails before a backend
         with create_platform(backend, layout, backend_options(config, fabric)) as platform:
@@ -66,6 +71,7 @@ def register(app: typer.Typer) -> None:
                 "object": r.object_name,
                 "success": r.success,
                 "final_error_m": r.final_error_m,
+                "final_position": None if r.final_position is None else list(r.final_position),
                 "time_s": r.time_s,
                 "modules_visited": r.modules_visited,
                 "transfers": r.transfers,
@@ -73,18 +79,28 @@ def register(app: typer.Typer) -> None:
                 "outcome": r.outcome,
                 "run_dir": str(run_dir),
             }
-            for r in result.results.values()
+            for r in (*result.results.values(), *result.parked.values())
         ]
         if as_json:
             print_json(report)
         else:
             for row in report:
-                error = "n/a" if row["final_error_m"] is None else f"{row['final_error_m']:.3f} m"
-                typer.echo(
-                    f"{row['object']:<12} {row['outcome']:<18} error {error}  "
-                    + " -> ".join(f"M{m}" for m in row["modules_visited"])
-                )
+                typer.echo(_report_line(row))
             typer.echo(f"makespan {result.makespan} steps, {result.arbitrations} arbitrations")
             typer.echo(f"run folder: {run_dir}")
         if not result.success:
             raise typer.Exit(1)
+
+
+def _report_line(row: dict[str, Any]) -> str:
+    """One object's line of the text report: a moving object's error and route, a parked
+    object's final position (``final_error_m`` is then how far it was pushed)."""
+    route = " -> ".join(f"M{m}" for m in row["modules_visited"])
+    if row["outcome"] == "parked":
+        where = row["final_position"]
+        at = "untracked" if where is None else f"at ({where[0]:+.3f}, {where[1]:+.3f})"
+        moved = "" if row["final_error_m"] is None else f", moved {row['final_error_m']:.3f} m"
+        stayed = "stayed" if row["success"] else "LEFT its module"
+        return f"{row['object']:<12} {'parked':<18} {stayed} {at}{moved}  {route}"
+    error = "n/a" if row["final_error_m"] is None else f"{row['final_error_m']:.3f} m"
+    return f"{row['object']:<12} {row['outcome']:<18} error {error}  {route}"

@@ -15,7 +15,7 @@ from typing import Annotated
 
 import typer
 
-from mantagrid.commands.common import GridOption, JsonOption, print_json
+from mantagrid.commands.common import GridOption, JsonOption, print_json, seed_option
 
 DEFAULT_OBJECTS = "sphere,egg,apple,dice,cube,puck,cylinder"
 
@@ -31,7 +31,7 @@ def calibrate(
     quick: Annotated[
         bool, typer.Option("--quick", help="fewer shapes, sphere and puck only (a minute)")
     ] = False,
-    seed: Annotated[int, typer.Option("--seed", help="seed of the random held-out shapes")] = 0,
+    seed: Annotated[int, seed_option("seed of the random held-out shapes")] = 0,
     as_json: JsonOption = False,
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""
@@ -39,9 +39,12 @@ def calibrate(
     from mantagrid.calibration.surface import calibration_figure
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
+    from mantagrid.outputs import check_output_file
     from mantagrid.surface.fit import ShapeSearch
     from mantagrid.surface.params import save_params
 
+    check_output_file(out, "--out")
+    check_output_file(out.with_suffix(".png"), "--out (its figure)")
     layout = Layout.from_grid(grid)
     names = [name.strip() for name in objects.split(",") if name.strip()]
     if quick:
@@ -98,9 +101,11 @@ def validate(
 ) -> None:
     """Run the same scenarios on the fabric and the surface backends and compare them."""
     from mantagrid.commands.experiment import run_and_print
+    from mantagrid.outputs import check_output_folder
 
     name = "surface-validation"
     folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
+    check_output_folder(folder, "--out")
     run_and_print(
         name,
         quick=quick,

@@ -86,7 +86,8 @@ def _figure(
     table = read_trajectory(run_dir)
     tracks = {t.name: object_track(table, t.name)[:, :2] for t in options.tasks}
     verdicts = ", ".join(
-        f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()
+        [f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()]
+        + [f"{n} parked" for n in result.parked]
     )
     plot_top_view(
         platform.layout,

@@ -6,12 +6,13 @@ A JSON list, one entry per object::
      {"object": "sphere:radius=0.03", "name": "big", "start": [0.5, 0.5], "target": [0, 0]},
      {"object": "cube", "start": [0.0, 0.0], "parked": true}]
 
-- ``object``: a catalogue name or an object spec (``mantagrid objects``);
+- ``object``: a catalogue name or an object spec (``mantagrid objects``) that fits in one
+  module (:func:`~mantagrid.platform.base.check_fits`);
 - ``name`` (optional): the object's name in plans, logs and results; by default the object's
   own name, and repeated objects are numbered ``-2``, ``-3`` ...; names must be unique;
 - ``start``, ``target``: ``[x, y]`` in metres, inside the workspace;
 - ``parked`` (optional, default false): the object stays where it is and blocks its module;
-  it may leave out ``target``, and a target in another module is refused.
+  it may leave out ``target``, and a target other than its start is refused.
 
 Every error names the entry (its index and name) and the key.
 """
@@ -30,6 +31,7 @@ from mantagrid.errors import ConfigError, MantagridError, PlanRequestError
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec, resolve_object, with_name
 from mantagrid.planning import PlanTask
+from mantagrid.platform.base import check_fits
 from mantagrid.runtime.parallel import ObjectTask
 
 Point = tuple[float, float]
@@ -53,10 +55,24 @@ class TaskEntry(ConfigModel):
             not isinstance(value, (list, tuple))
             or len(value) != 2
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-            or not all(math.isfinite(float(v)) for v in value)
+            or not all(_finite(v) for v in value)
         ):
-            raise ValueError(f"must be [x, y] in metres, got {value!r}")
+            raise ValueError(f"must be [x, y] in metres, finite numbers, got {_short(value)}")
         return value
+
+
+def _finite(value: float) -> bool:
+    """Whether ``value`` is a finite float (an integer too large for a float is not)."""
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to ``limit`` characters."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _entry_label(index: int, raw: Any) -> str:
@@ -79,6 +95,12 @@ def _task(entry: TaskEntry, spec: ObjectSpec, layout: Layout, where: str) -> Obj
             f"{where}: parked object starts in M{first} but its target is in M{last}; "
             "a parked object does not move"
         )
+    if entry.parked and target != entry.start:
+        (x, y), (tx, ty) = entry.start, target
+        raise PlanRequestError(
+            f"{where}: parked object starts at ({x:g}, {y:g}) but its target is "
+            f"({tx:g}, {ty:g}); a parked object does not move (leave out target)"
+        )
     return ObjectTask(spec, entry.start, target, entry.parked)
 
 
@@ -93,6 +115,7 @@ def parse_tasks(data: Any, layout: Layout, source: str = "tasks") -> list[Object
         entry = validate(TaskEntry, raw, where)
         try:
             spec = resolve_object(entry.object)
+            check_fits(spec, layout)
         except MantagridError as err:
             raise ConfigError(f"{where}: object: {err}") from None
         name = entry.name
@@ -100,7 +123,11 @@ def parse_tasks(data: Any, layout: Layout, source: str = "tasks") -> list[Object
             used[spec.name] = used.get(spec.name, 0) + 1
             count = used[spec.name]
             name = spec.name if count == 1 else f"{spec.name}-{count}"
-        tasks.append(_task(entry, with_name(spec, name), layout, where))
+        try:
+            named = with_name(spec, name)
+        except MantagridError as err:
+            raise ConfigError(f"{where}: name: {err}") from None
+        tasks.append(_task(entry, named, layout, where))
     names = [t.name for t in tasks]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
