@@ -174,6 +174,17 @@ def test_vertex_count_and_mass_from_first_principles(rows: int, cols: int, sheet
         np.testing.assert_allclose(model.body_mass[free], share, rtol=1e-12)
 
 
+def test_building_deletes_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The builder makes only the bodies the model keeps: deleting a body from an MjSpec
+    costs time in proportion to the whole spec, so deleting one per actuator made building
+    quadratic in the grid (over 60 s at 16x16)."""
+    deleted: list[object] = []
+    monkeypatch.setattr(mujoco.MjSpec, "delete", lambda self, element: deleted.append(element))
+    built = build_case(2, 2, "taut")
+    assert built.model.nflexvert == (2 * CELLS + 3) ** 2
+    assert deleted == []
+
+
 def main() -> None:
     DATA.mkdir(parents=True, exist_ok=True)
     for rows, cols, sheet in CASES:

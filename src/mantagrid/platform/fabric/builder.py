@@ -5,11 +5,15 @@ Building is kept apart from stepping (dm_control / MjSpec style). The model hold
 - one actuator body per actuator at ``(x_i, y_i, rest_height)`` on a vertical slide joint
   limited to the stroke, driven by a position actuator (``ctrlrange`` = stroke) behind a
   first-order command filter;
-- one fabric sheet (``flexcomp``, 2-D triangles, elastic membrane; :mod:`.sheet`: the
+- one fabric sheet (a ``flex``, 2-D triangles, elastic membrane; :mod:`.sheet`: the
   paper's draped cloth, built on its drape so that it starts at rest, or the first, taut
-  sheet) with a vertex on every actuator; those vertices are re-pointed to the actuator
-  bodies, so the sheet is held exactly at the actuator tops (``flexcomp pin`` could only
-  pin to the sheet's own parent body) and the free vertices hang between them;
+  sheet) with a vertex on every actuator. The flex is written out directly: a body on
+  three slide joints for every free vertex, and the actuator's own body for every held
+  vertex, so the sheet is held exactly at the actuator tops and the free vertices hang
+  between them. (It was a ``flexcomp`` whose held vertex bodies were then deleted one by
+  one; each ``MjSpec.delete`` costs time in proportion to the whole spec, so building was
+  quadratic in the grid: 16x16 took about 30 s. The model compiled is the same, array for
+  array: ``tests/integration/test_fabric_model_reference.py``.)
 - each object a free body with the catalogue's shape, mass and friction (condim 6, so rolling
   and torsional friction let objects come to rest);
 - a floor far below (only objects collide with it) and an overview camera.
@@ -36,6 +40,10 @@ FABRIC_NAME = "fabric"
 _FABRIC_BITS = 1
 _FLOOR_BITS = 2
 _OBJECT_BITS = _FABRIC_BITS | _FLOOR_BITS
+
+_FLEXCOMP_INERTIABOX = 0.005
+"""The default ``inertiabox`` of MuJoCo's ``flexcomp``, which first made the vertex bodies:
+the taut sheet's vertices keep the inertia it gave them."""
 
 
 def actuator_body_name(actuator: int) -> str:
@@ -86,20 +94,62 @@ def _elasticity(sheet: DrapedSheet | TautSheet) -> str:
     )
 
 
-def _fabric_xml(layout: Layout, config: FabricPlatformConfig, mesh: SheetMesh) -> str:
-    fab = config.fabric
-    points = " ".join(f"{x:.7f} {y:.7f} {z:.7f}" for x, y, z in mesh.points)
+def _vertex_positions(mesh: SheetMesh, rest: float) -> FloatArray:
+    """Where each sheet vertex starts (world frame): the mesh's points at the digits the
+    sheet was always given to MuJoCo with (taut: 6 decimals, z = 0; draped: 7 decimals),
+    raised by the rest height."""
+    digits = 6 if mesh.kind == "taut" else 7
+    points = np.array([[float(f"{v:.{digits}f}") for v in p] for p in mesh.points])
     if mesh.kind == "taut":  # as it always was (its results were made with these digits)
-        points = " ".join(f"{x:.6f} {y:.6f} 0" for x, y, _ in mesh.points)
+        points[:, 2] = 0.0
+    points[:, 2] += float(f"{rest:g}")
+    return points
+
+
+def _vertex_bodies_xml(mesh: SheetMesh, rest: float, vertex_mass: float) -> tuple[str, list[str]]:
+    """The sheet's free vertex bodies (each on three slide joints, as ``flexcomp`` made
+    them) and the body of every vertex: the actuator's body where an actuator holds it."""
+    held = {int(v): a for a, v in enumerate(mesh.actuator_vertices)}
+    masses = mesh.masses
+    bodies: list[str] = []
+    vertbody: list[str] = []
+    for vertex, (x, y, z) in enumerate(_vertex_positions(mesh, rest).tolist()):
+        if vertex in held:
+            vertbody.append(actuator_body_name(held[vertex]))
+            continue
+        name = f"{FABRIC_NAME}_{vertex}"
+        vertbody.append(name)
+        if masses is None:  # flexcomp's equal share and its inertia (digit for digit)
+            mass = vertex_mass
+            inertia = mass * (2.0 * _FLEXCOMP_INERTIABOX * _FLEXCOMP_INERTIABOX) / 3.0
+        else:  # each vertex its share of the cloth
+            mass = float(masses[vertex])
+            inertia = mass * 1e-6
+        diag = f"{inertia!r} {inertia!r} {inertia!r}"
+        bodies.append(
+            f'<body name="{name}" pos="{x!r} {y!r} {z!r}">'
+            f'<inertial pos="0 0 0" mass="{mass!r}" diaginertia="{diag}"/>'
+            '<joint type="slide" axis="1 0 0"/><joint type="slide" axis="0 1 0"/>'
+            '<joint type="slide" axis="0 0 1"/></body>'
+        )
+    return "\n    ".join(bodies), vertbody
+
+
+def _fabric_xml(layout: Layout, config: FabricPlatformConfig, mesh: SheetMesh) -> str:
+    """The scene and the sheet: its free vertex bodies and the flex over all vertices, the
+    held ones on the actuator bodies (added by :func:`_add_actuators`), so no vertex body is
+    ever made only to be deleted."""
+    fab = config.fabric
     elements = " ".join(str(int(i)) for i in mesh.triangles.ravel())
     width, height = mesh.cloth_size_m
-    mass = fab.areal_density_kg_m2 * width * height
+    mass = float(f"{fab.areal_density_kg_m2 * width * height:.6f}")
+    rest = config.rest_height_m
+    bodies, vertbody = _vertex_bodies_xml(mesh, rest, mass / mesh.n_vertices)
     solref = f"{fab.contact_solref_timeconst_s:g} 1"
     friction = " ".join(f"{v:g}" for v in fab.friction)
     margin = fab.margin_m if isinstance(fab, TautSheet) else 0.0
     extent = max(layout.width_m, layout.height_m) + 2 * margin
     cam_dist = 0.95 * extent + 0.35
-    rest = config.rest_height_m
     return f"""
 <mujoco model="mantagrid-{layout.grid}">
   <compiler angle="radian"/>
@@ -122,14 +172,16 @@ def _fabric_xml(layout: Layout, config: FabricPlatformConfig, mesh: SheetMesh) -
     <camera name="overview" pos="0 {-cam_dist:.3f} {rest + cam_dist:.3f}"
             xyaxes="1 0 0 0 0.7071 0.7071"/>
     <camera name="top" pos="0 0 {rest + 1.2 * extent + 0.4:.3f}" xyaxes="1 0 0 0 1 0"/>
-    <flexcomp name="{FABRIC_NAME}" type="direct" dim="2" pos="0 0 {rest:g}"
-              point="{points}" element="{elements}"
-              radius="{fab.radius_m:g}" mass="{mass:.6f}" rgba=".2 .45 .75 1">
+    {bodies}
+  </worldbody>
+  <deformable>
+    <flex name="{FABRIC_NAME}" dim="2" body="{" ".join(vertbody)}" element="{elements}"
+          radius="{fab.radius_m:g}" rgba=".2 .45 .75 1">
       <contact selfcollide="none" condim="3" solref="{solref}" friction="{friction}"
                contype="{_FABRIC_BITS}" conaffinity="{_FABRIC_BITS}"/>
       {_elasticity(fab)}
-    </flexcomp>
-  </worldbody>
+    </flex>
+  </deformable>
 </mujoco>
 """
 
@@ -208,15 +260,6 @@ def add_object(
     )
 
 
-def _set_vertex_masses(spec: mujoco.MjSpec, masses: FloatArray) -> None:
-    """flexcomp gives every vertex body the same mass: give each its share of the cloth."""
-    for name, mass in zip(list(spec.flexes[0].vertbody), masses, strict=True):
-        body = spec.body(name)
-        body.mass = float(mass)
-        body.inertia = [float(mass) * 1e-6] * 3
-        body.explicitinertial = True
-
-
 def build_spec(
     layout: Layout,
     config: FabricPlatformConfig,
@@ -226,20 +269,7 @@ def build_spec(
     """The model as an editable MjSpec (not compiled), and its sheet."""
     mesh = sheet_mesh(layout, config.fabric, progress)
     spec = mujoco.MjSpec.from_string(_fabric_xml(layout, config, mesh))
-    if mesh.masses is not None:
-        _set_vertex_masses(spec, mesh.masses)
-    _add_actuators(spec, layout, config)
-    flex = spec.flexes[0]
-    vertbody = list(flex.vertbody)
-    replaced = []
-    for a, vertex in enumerate(mesh.actuator_vertices):
-        replaced.append(vertbody[vertex])
-        vertbody[vertex] = actuator_body_name(a)
-    flex.vertbody = vertbody
-    # only now delete the vertex bodies: deleting one the flex still references deletes the
-    # whole sheet (DESIGN §5)
-    for name in replaced:
-        spec.delete(spec.body(name))
+    _add_actuators(spec, layout, config)  # the flex's held vertices are these bodies
     sheet = config.fabric
     scale = sheet.object_friction_scale if isinstance(sheet, DrapedSheet) else 1.0
     for index, obj in enumerate(objects):
