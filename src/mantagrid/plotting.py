@@ -3,6 +3,12 @@
 Figures are drawn on a :class:`matplotlib.figure.Figure` with the Agg canvas directly, so
 nothing here touches pyplot's global state or the process-wide matplotlib backend (safe in
 headless runs and inside notebooks alike), and nothing is drawn or configured at import.
+
+A figure is drawn in bounded time whatever the grid and the run's length: tracks and time
+series are thinned to at most :data:`MAX_LINE_POINTS` points (:func:`decimate`, the first and
+last kept), the modules are one face and one set of grid lines (not a patch per module), and
+the actuator figure draws at most :data:`MAX_ACTUATOR_LINES` lines (beyond that: the ones that
+travelled furthest, over the band of all actuators' heights).
 """
 
 from __future__ import annotations
@@ -27,7 +33,22 @@ _MODULE_EDGE = "#9aa3b0"
 _ACTUATOR = "#3b3f46"
 _LABEL = "#5a616b"
 _FABRIC = "#7a818c"
-_MAX_LEGEND_ACTUATORS = 16
+_BAND = "#d5d9e0"
+
+MAX_LINE_POINTS = 2000
+"""Most points drawn of one track or one actuator's heights (a figure is ~1000 px wide)."""
+MAX_ACTUATOR_LINES = 16
+"""Most actuators drawn as lines (each with its legend entry) in the actuator figure."""
+
+
+def decimate(n: int, max_points: int = MAX_LINE_POINTS) -> NDArray[np.intp]:
+    """Indices of at most ``max_points`` evenly spread samples of ``n``, ascending, the first
+    and the last always among them (all ``n`` when they fit)."""
+    if max_points < 2:
+        raise RunFolderError(f"max_points must be at least 2, got {max_points}")
+    if n <= max_points:
+        return np.arange(n, dtype=np.intp)
+    return np.unique(np.rint(np.linspace(0, n - 1, max_points)).astype(np.intp))
 
 
 def _xy_array(value: ArrayLike, what: str) -> NDArray[np.float64]:
@@ -108,7 +129,10 @@ def _paper_style(ax: Any) -> None:
 
 
 def draw_layout(ax: Any, layout: Layout, fabric_margin_m: float = 0.1) -> None:
-    """Draw the modules, actuators (labelled on small grids) and the fabric edge on ``ax``."""
+    """Draw the modules, actuators (labelled on small grids) and the fabric edge on ``ax``.
+
+    The modules are one face and the grid lines between them (a few artists on any grid)."""
+    from matplotlib.collections import LineCollection
     from matplotlib.patches import Rectangle
 
     half_w = layout.width_m / 2
@@ -116,20 +140,25 @@ def draw_layout(ax: Any, layout: Layout, fabric_margin_m: float = 0.1) -> None:
     many = layout.n_modules > 64
     font = 6 if many else 7
     pitch = layout.pitch_m
-    for m in range(layout.n_modules):
-        cx, cy = layout.module_center(m)
-        ax.add_patch(
-            Rectangle(
-                (cx - pitch / 2, cy - pitch / 2),
-                pitch,
-                pitch,
-                facecolor=_MODULE_FACE,
-                edgecolor=_MODULE_EDGE,
-                linewidth=0.6,
-                zorder=0,
-            )
+    ax.add_patch(
+        Rectangle(
+            (-half_w, -half_h),
+            layout.width_m,
+            layout.height_m,
+            facecolor=_MODULE_FACE,
+            edgecolor="none",
+            zorder=0,
         )
-        if not many:
+    )
+    xs = -half_w + pitch * np.arange(layout.cols + 1)
+    ys = -half_h + pitch * np.arange(layout.rows + 1)
+    lines = [[(x, -half_h), (x, half_h)] for x in xs] + [[(-half_w, y), (half_w, y)] for y in ys]
+    ax.add_collection(
+        LineCollection(lines, colors=_MODULE_EDGE, linewidths=0.6, zorder=0), autolim=False
+    )
+    if not many:
+        for m in range(layout.n_modules):
+            cx, cy = layout.module_center(m)
             ax.text(cx, cy, f"M{m}", ha="center", va="center", fontsize=font + 1, color=_LABEL)
     ax.add_patch(
         Rectangle(
@@ -240,7 +269,8 @@ def _draw_items(
     from matplotlib.patches import Circle
 
     for name, arr in items.tracks.items():
-        ax.plot(arr[:, 0], arr[:, 1], color=colour[name], linewidth=1.4, label=name, zorder=4)
+        shown = arr[decimate(arr.shape[0])]
+        ax.plot(shown[:, 0], shown[:, 1], color=colour[name], linewidth=1.4, label=name, zorder=4)
     for name, (x, y) in items.starts.items():
         ax.plot(x, y, marker="o", markersize=5, color=colour[name], linestyle="none", zorder=5)
     for name, (x, y) in items.ends.items():
@@ -385,7 +415,9 @@ def plot_actuators(
     """Actuator heights over time, one line per actuator; writes a PNG at 150 dpi.
 
     ``times`` has shape (N,), ``heights`` (N, n_actuators) in metres; ``labels`` defaults to
-    ``A0, A1, ...``. Returns the path.
+    ``A0, A1, ...``. Over :data:`MAX_ACTUATOR_LINES` actuators, only the ones that travelled
+    furthest are lines, over a band of all actuators' lowest to highest height; at most
+    :data:`MAX_LINE_POINTS` times are drawn. Returns the path.
     """
     try:
         t = np.asarray(times, dtype=np.float64).reshape(-1)
@@ -403,30 +435,58 @@ def plot_actuators(
     if len(names) != n:
         raise RunFolderError(f"got {len(names)} labels for {n} actuators")
 
-    colour = _colours([str(i) for i in range(n)])
+    rows = decimate(t.size)
+    t, h = t[rows], h[rows]
+    shown = _actuators_shown(h)
+    colour = _colours([str(i) for i in shown])
     fig = _new_figure((6.0, 3.2))
     ax = fig.add_subplot(1, 1, 1)
     _paper_style(ax)
     ax.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
-    for i, name in enumerate(names):
-        ax.plot(t, h[:, i], color=colour[str(i)], linewidth=1.1, label=name)
+    if len(shown) < n:  # the band of all actuators under the lines of the busiest ones
+        ax.fill_between(
+            t,
+            np.fmin.reduce(h, axis=1),
+            np.fmax.reduce(h, axis=1),
+            color=_BAND,
+            linewidth=0,
+            zorder=1,
+            label=f"all {n} (range)",
+        )
+    for i in shown:
+        ax.plot(t, h[:, i], color=colour[str(i)], linewidth=1.1, label=names[i], zorder=2)
     ax.set_xlabel("time [s]", fontsize=9)
     ax.set_ylabel("height [m]", fontsize=9)
     if t.size:
         ax.set_xlim(float(np.nanmin(t)), float(np.nanmax(t)) if t.size > 1 else float(t[0]) + 1)
     if title:
         ax.set_title(title, fontsize=10)
-    if 0 < n <= _MAX_LEGEND_ACTUATORS:
+    if n > 0:
+        entries = len(shown) + (len(shown) < n)
         ax.legend(
             loc="upper left",
             bbox_to_anchor=(1.02, 1.0),
             fontsize=7,
             frameon=False,
             borderaxespad=0.0,
-            ncol=1 if n <= 10 else 2,
+            ncol=1 if entries <= 10 else 2,
         )
     fig.tight_layout()
     return _save(fig, path)
 
 
-__all__ = ["plot_actuators", "plot_top_view"]
+def _actuators_shown(heights: NDArray[np.float64]) -> list[int]:
+    """Every actuator, or on a large grid the :data:`MAX_ACTUATOR_LINES` that travelled
+    furthest (highest minus lowest height; ties to the lower number), in number order."""
+    n = heights.shape[1]
+    if n <= MAX_ACTUATOR_LINES:
+        return list(range(n))
+    if heights.shape[0] == 0:
+        return list(range(MAX_ACTUATOR_LINES))
+    travel = np.fmax.reduce(heights, axis=0) - np.fmin.reduce(heights, axis=0)
+    travel = np.where(np.isfinite(travel), travel, -1.0)
+    busiest = np.argsort(-travel, kind="stable")[:MAX_ACTUATOR_LINES]
+    return sorted(int(i) for i in busiest)
+
+
+__all__ = ["MAX_ACTUATOR_LINES", "MAX_LINE_POINTS", "decimate", "plot_actuators", "plot_top_view"]

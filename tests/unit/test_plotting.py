@@ -4,15 +4,24 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from matplotlib.image import imread
 
+from mantagrid import plotting
 from mantagrid.errors import RunFolderError
 from mantagrid.layout import Layout
-from mantagrid.plotting import plot_actuators, plot_top_view
+from mantagrid.plotting import (
+    MAX_ACTUATOR_LINES,
+    MAX_LINE_POINTS,
+    decimate,
+    plot_actuators,
+    plot_top_view,
+)
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 LAYOUT = Layout(2, 2)
@@ -137,3 +146,103 @@ def test_actuators_shape_checks(tmp_path: Path) -> None:
         plot_actuators([0, 1, 2], np.zeros((4, 9)), tmp_path / "a.png")
     with pytest.raises(RunFolderError, match="2 labels for 9 actuators"):
         plot_actuators([0, 1, 2], np.zeros((3, 9)), tmp_path / "a.png", ["a", "b"])
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 50, 1999, 2000, 2001, 10_007, 1_000_000])
+@pytest.mark.parametrize("max_points", [2, 3, 100, MAX_LINE_POINTS])
+def test_decimate_keeps_first_and_last_and_bounds_the_count(n: int, max_points: int) -> None:
+    idx = decimate(n, max_points)
+    assert len(idx) == min(n, max_points)
+    if n:
+        assert idx[0] == 0 and idx[-1] == n - 1
+    assert np.all(np.diff(idx) > 0)  # ascending, no index twice
+    if n > max_points:  # evenly spread: no gap more than one step wider than the mean
+        gaps = np.diff(idx)
+        assert gaps.max() - gaps.min() <= 1
+
+
+def test_decimate_needs_two_points() -> None:
+    with pytest.raises(RunFolderError, match="at least 2"):
+        decimate(10, 1)
+
+
+@dataclass
+class _Drawn:
+    patches: int
+    collections: int
+    lines: int
+    texts: int
+    longest_line: int
+    labels: list[str]
+
+
+def _capture(monkeypatch: pytest.MonkeyPatch) -> list[_Drawn]:
+    """What each figure held when it was saved (the figure is cleared after saving)."""
+    drawn: list[_Drawn] = []
+    save = plotting._save
+
+    def spy(fig: Any, path: Any) -> Path:
+        (ax,) = fig.axes
+        drawn.append(
+            _Drawn(
+                patches=len(ax.patches),
+                collections=len(ax.collections),
+                lines=len(ax.lines),
+                texts=len(ax.texts),
+                longest_line=max((len(line.get_xdata()) for line in ax.lines), default=0),
+                labels=[line.get_label() for line in ax.lines],
+            )
+        )
+        return save(fig, path)
+
+    monkeypatch.setattr(plotting, "_save", spy)
+    return drawn
+
+
+def test_top_view_of_a_large_grid_draws_a_bounded_figure(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    drawn = _capture(monkeypatch)
+    s = np.linspace(0.0, 1.0, 100_000)  # a long run's track
+    track = np.column_stack([-15.0 + 30.0 * s, 10.0 * np.sin(6 * s)])
+    for layout in (Layout(2, 2), Layout(64, 64)):
+        plot_top_view(layout, {"sphere": track}, tmp_path / f"{layout.grid}.png", threshold_m=0.03)
+    small, large = drawn
+    # as many artists on 4096 modules as on 4 (a patch per module took a minute to draw)
+    assert large.patches == small.patches <= 4
+    assert large.collections == small.collections <= 3
+    assert large.texts == 0  # no per-module or per-actuator labels on a large grid
+    assert large.longest_line == MAX_LINE_POINTS
+    _check_png(tmp_path / "64x64.png")
+
+
+def test_actuators_of_a_large_grid_draw_the_busiest_few(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    drawn = _capture(monkeypatch)
+    n = Layout(64, 64).n_actuators
+    times = np.linspace(0.0, 30.0, 300)
+    heights = np.zeros((times.size, n))
+    busy = [7, 100, 2000, 4224]
+    for k, a in enumerate(busy):
+        heights[:, a] = (0.05 + 0.01 * k) * np.sin(times)
+    heights[:, 3000] = np.nan  # an actuator never measured
+    plot_actuators(times, heights, tmp_path / "act.png", [f"A{i}" for i in range(n)])
+    (figure,) = drawn
+    assert figure.lines <= MAX_ACTUATOR_LINES + 1  # the lines and the zero line
+    assert {f"A{a}" for a in busy} <= set(figure.labels)
+    assert figure.collections == 1  # the band of all actuators
+    _check_png(tmp_path / "act.png", min_side=200)
+
+
+def test_actuators_of_a_long_run_are_thinned(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    drawn = _capture(monkeypatch)
+    times = np.linspace(0.0, 600.0, 60_001)
+    heights = np.column_stack([0.1 * np.sin(times + i) for i in range(3)])
+    plot_actuators(times, heights, tmp_path / "act.png")
+    (figure,) = drawn
+    assert figure.lines == 3 + 1
+    assert figure.longest_line == MAX_LINE_POINTS
+    assert figure.collections == 0  # every actuator is a line: no band
