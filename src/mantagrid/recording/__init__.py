@@ -7,7 +7,9 @@
 - :mod:`~mantagrid.recording.trajectory`: :class:`TrajectoryWriter` (parquet parts, an
   injectable clock) and its readers;
 - :mod:`~mantagrid.recording.recorder`: the :class:`Recorder` protocol the episode loop
-  calls, :class:`RunRecorder` (into a run folder) and :class:`MemoryRecorder`.
+  calls, :class:`RunRecorder` (into a run folder) and :class:`MemoryRecorder`;
+- :mod:`~mantagrid.recording.sample`: :class:`StepSample`, a bounded, evenly thinned sample
+  of the steps that a job's figures are drawn from.
 
 Imports: numpy, pyyaml, pyarrow (only when a trajectory is written or read), and
 ``mantagrid.errors``, ``events``, ``control`` (request types) and ``platform.base``. Never
@@ -19,6 +21,7 @@ from mantagrid.recording.folder import RunFolder, read_metadata
 from mantagrid.recording.metadata import git_sha, package_version
 from mantagrid.recording.plain import to_plain
 from mantagrid.recording.recorder import MemoryRecorder, Recorder, RunRecorder, StepRecord
+from mantagrid.recording.sample import StepSample
 from mantagrid.recording.trajectory import (
     ACTUATOR_PREFIXES,
     POSE_FIELDS,
@@ -39,6 +42,7 @@ __all__ = [
     "RunFolder",
     "RunRecorder",
     "StepRecord",
+    "StepSample",
     "TrajectoryWriter",
     "actuator_array",
     "actuator_count",

@@ -11,7 +11,7 @@ from typing import Any
 from mantagrid.platform.base import Platform
 from mantagrid.plotting import plot_top_view
 from mantagrid.progress import EpisodeProgress, NullProgress
-from mantagrid.recording import RunFolder, RunRecorder, object_track, read_trajectory
+from mantagrid.recording import RunFolder, RunRecorder, StepSample
 from mantagrid.runtime.parallel import MultiResult, ObjectTask, run_parallel
 from mantagrid.runtime.reach import ReachConfig
 
@@ -52,13 +52,14 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
             EpisodeProgress(width=60) if options.show_progress else NullProgress()
         )
         stack.enter_context(progress)
+        sample = StepSample()  # what the figure draws: read back, a large grid's run is slow
         result = run_parallel(
             platform,
             options.tasks,
             options.config,
             policy=options.policy,
             seed=options.seed,
-            recorders=[RunRecorder(w, name_sources=True), progress],
+            recorders=[RunRecorder(w, name_sources=True), progress, sample],
         )
         stack.close()
         w.trajectory.flush()
@@ -71,8 +72,7 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
             "objects": result.to_list(),
         }
         w.write_summary(summary)
-        table = read_trajectory(w.path)
-        tracks = {t.name: object_track(table, t.name)[:, :2] for t in options.tasks}
+        tracks = {t.name: sample.track(t.name) for t in options.tasks}
         verdicts = ", ".join(
             f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()
         )

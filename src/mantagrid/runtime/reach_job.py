@@ -12,12 +12,12 @@ from pathlib import Path
 from typing import Any
 
 from mantagrid.errors import ConfigError
+from mantagrid.layout import Layout
 from mantagrid.platform.base import Platform
 from mantagrid.plotting import plot_actuators, plot_top_view
 from mantagrid.progress import EpisodeProgress, NullProgress
-from mantagrid.recording import RunFolder, RunRecorder, actuator_array, object_track
+from mantagrid.recording import RunFolder, RunRecorder, StepSample
 from mantagrid.recording.recorder import Recorder
-from mantagrid.recording.trajectory import read_trajectory
 from mantagrid.runtime.reach import ReachConfig, ReachResult, ReachTask, run_reach
 
 
@@ -62,7 +62,8 @@ def run_reach_job(
             else NullProgress()
         )
         stack.enter_context(progress)
-        recorders: list[Recorder] = [RunRecorder(folder), progress]
+        sample = StepSample()  # what the figures draw: read back, a large grid's run is slow
+        recorders: list[Recorder] = [RunRecorder(folder), progress, sample]
         if options.video and render is not None:
             from mantagrid.video import FrameRecorder, VideoWriter
 
@@ -74,23 +75,21 @@ def run_reach_job(
         folder.trajectory.flush()
         folder.write_summary({**result.to_dict(), "run_dir": str(folder.path)})
         if options.figures:
-            reach_figures(folder.path, platform, result, options.config.threshold_m)
+            reach_figures(folder.path, platform.layout, result, options.config.threshold_m, sample)
     return result, folder.path
 
 
 def reach_figures(
-    run_dir: Path, platform: Platform, result: ReachResult, threshold_m: float
+    run_dir: Path, layout: Layout, result: ReachResult, threshold_m: float, sample: StepSample
 ) -> None:
-    """``trajectory.png`` (start, target, threshold circle) and ``actuators.png``."""
-    layout = platform.layout
-    table = read_trajectory(run_dir)
+    """``trajectory.png`` (start, target, threshold circle) and ``actuators.png``, drawn from
+    the run's step sample."""
     name = result.object_name
-    track = object_track(table, name)
     verdict = "reached" if result.success else result.outcome.replace("_", " ")
     error = "" if result.final_error_m is None else f", error {100 * result.final_error_m:.1f} cm"
     plot_top_view(
         layout,
-        {name: track[:, :2]},
+        {name: sample.track(name)},
         run_dir / "trajectory.png",
         starts={name: result.start},
         targets={name: result.target},
@@ -98,8 +97,8 @@ def reach_figures(
         title=f"{name}: {verdict}{error}, " + " -> ".join(f"M{m}" for m in result.modules_visited),
     )
     plot_actuators(
-        table.column("time_s").to_numpy(),
-        actuator_array(table, "meas"),
+        sample.times(),
+        sample.heights(),
         run_dir / "actuators.png",
         labels=[f"A{i}" for i in range(layout.n_actuators)],
         title="measured actuator heights",
