@@ -11,7 +11,7 @@ from typing import Any
 from mantagrid.platform.base import Platform
 from mantagrid.plotting import plot_top_view
 from mantagrid.progress import EpisodeProgress, NullProgress
-from mantagrid.recording import RunFolder, RunRecorder, object_track, read_trajectory
+from mantagrid.recording import RunFolder, RunRecorder, StepSample
 from mantagrid.runtime.figures import draw_figures
 from mantagrid.runtime.parallel import MultiResult, ObjectTask, run_parallel
 from mantagrid.runtime.reach import ReachConfig
@@ -53,13 +53,14 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
             EpisodeProgress(width=60) if options.show_progress else NullProgress()
         )
         stack.enter_context(progress)
+        sample = StepSample()  # what the figure draws: read back, a large grid's run is slow
         result = run_parallel(
             platform,
             options.tasks,
             options.config,
             policy=options.policy,
             seed=options.seed,
-            recorders=[RunRecorder(w, name_sources=True), progress],
+            recorders=[RunRecorder(w, name_sources=True), progress, sample],
         )
         stack.close()
         w.trajectory.flush()
@@ -72,7 +73,7 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
             "objects": result.to_list(),
         }
         w.write_summary(summary)
-        failed = draw_figures(lambda: _figure(w.path, platform, options, result), w.path)
+        failed = draw_figures(lambda: _figure(w.path, platform, options, result, sample), w.path)
         if failed is not None:
             with contextlib.suppress(Exception):  # the disk may be what failed
                 w.write_summary({**summary, "figures": failed})
@@ -80,11 +81,14 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
 
 
 def _figure(
-    run_dir: Path, platform: Platform, options: MultiJobOptions, result: MultiResult
+    run_dir: Path,
+    platform: Platform,
+    options: MultiJobOptions,
+    result: MultiResult,
+    sample: StepSample,
 ) -> None:
-    """``trajectory.png``: every object's track, start and target."""
-    table = read_trajectory(run_dir)
-    tracks = {t.name: object_track(table, t.name)[:, :2] for t in options.tasks}
+    """``trajectory.png``: every object's track, start and target (from the step sample)."""
+    tracks = {t.name: sample.track(t.name) for t in options.tasks}
     verdicts = ", ".join(
         [f"{n} {'ok' if r.success else r.outcome}" for n, r in result.results.items()]
         + [f"{n} parked" for n in result.parked]
