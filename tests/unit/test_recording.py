@@ -8,6 +8,7 @@ import subprocess
 import sys
 from datetime import datetime, timedelta
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -151,6 +152,39 @@ def test_buffered_rows_flush_on_interval_and_close(tmp_path: Path) -> None:
     assert read_trajectory(run_dir).column("time_s").to_pylist() == pytest.approx(
         [0.1, 0.2, 0.3, 0.4, 0.5]
     )
+
+
+def test_a_slow_part_stretches_the_interval_and_loses_no_row(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On a large grid one part takes long to write: the next comes no sooner than
+    WRITE_TIME_FACTOR times that, so writing stays a small share of the run."""
+    import pyarrow.parquet as pq
+
+    from mantagrid.recording.trajectory import WRITE_TIME_FACTOR
+
+    clock = FakeClock()
+    real_write = pq.write_table
+
+    def slow_write(*args: Any, **kwargs: Any) -> None:
+        clock.now += 0.5  # this part takes 0.5 s to write
+        real_write(*args, **kwargs)
+
+    monkeypatch.setattr(pq, "write_table", slow_write)
+    run_dir = tmp_path / "run"
+    parts_at: list[float] = []
+    with RunFolder(run_dir, flush_interval_s=1.0, clock=clock) as run:
+        for k in range(100):
+            clock.now += 0.1
+            before = run.trajectory.parts_written
+            run.trajectory.append(*make_step(k % 7))
+            if run.trajectory.parts_written > before:
+                parts_at.append(clock.now - 0.5)  # when writing started
+        assert run.trajectory.current_interval_s == pytest.approx(WRITE_TIME_FACTOR * 0.5)
+    gaps = np.diff(parts_at)
+    assert parts_at[0] == pytest.approx(101.0, abs=0.11)  # the first after the usual 1 s
+    assert gaps.min() >= WRITE_TIME_FACTOR * 0.5 - 1e-9  # then 5 s apart, not 1 s
+    assert read_trajectory(run_dir).num_rows == 100  # every row is on disk after close
 
 
 def test_crash_keeps_written_parts_and_marks_failed(tmp_path: Path) -> None:

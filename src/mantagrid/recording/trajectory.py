@@ -3,7 +3,10 @@
 A parquet file cannot be read before its footer is written, so rows are buffered and a part
 ``trajectory/part-NNNNN.parquet`` is written whenever ``flush_interval_s`` has passed on the
 writer's clock since the last one, and at close: a crash loses at most the last
-``flush_interval_s`` of rows. Each part is written under a temporary name and renamed, so a
+``flush_interval_s`` of rows. Where a part takes long to write (a large grid has thousands
+of actuator columns), the interval stretches to :data:`WRITE_TIME_FACTOR` times the time the
+last part took, so writing never takes more than about a tenth of the run; a crash then
+loses at most that longer interval. Each part is written under a temporary name and renamed, so a
 part file on disk is always complete. The clock is injectable (``clock=``), so flushing is
 tested without sleeping.
 
@@ -89,6 +92,10 @@ def _vector(values: ArrayLike, what: str) -> NDArray[np.float64]:
         raise RunFolderError(f"{what} must be a vector of numbers") from None
 
 
+WRITE_TIME_FACTOR = 10.0
+"""The interval between parts is at least this many times the time the last part took."""
+
+
 class TrajectoryWriter:
     """Buffers trajectory rows and writes them as parquet parts into ``directory``."""
 
@@ -109,6 +116,7 @@ class TrajectoryWriter:
         self._n_rows = 0
         self._closed = False
         self._last_flush = clock()
+        self._last_write_s = 0.0
         try:
             directory.mkdir(parents=True, exist_ok=True)
         except OSError as err:
@@ -145,8 +153,17 @@ class TrajectoryWriter:
                 rows[f"{prefix}.a{i}"].append(float(value))
         self._n_buffered += 1
         self._n_rows += 1
-        if self._clock() - self._last_flush >= self.flush_interval_s:
+        if self._clock() - self._last_flush >= self.current_interval_s:
             self.flush()
+
+    @property
+    def current_interval_s(self) -> float:
+        """The time between parts now: ``flush_interval_s``, or longer where writing a part
+        is slow (:data:`WRITE_TIME_FACTOR` times the last part's writing time). An interval
+        of 0 (a part per row) is never stretched."""
+        if self.flush_interval_s == 0:
+            return 0.0
+        return max(self.flush_interval_s, WRITE_TIME_FACTOR * self._last_write_s)
 
     def _schema_for(self, observation: Observation, n_actuators: int) -> TrajectorySchema:
         names = tuple(observation.objects)
@@ -192,6 +209,7 @@ class TrajectoryWriter:
             os.replace(tmp, final)
         except OSError as err:
             raise RunFolderError(f"cannot write trajectory part {final}: {err}") from None
+        self._last_write_s = max(0.0, self._clock() - self._last_flush)
         self._n_parts += 1
         self._n_buffered = 0
         self._rows = {col: [] for col in self._rows}
