@@ -64,6 +64,10 @@ DEEP = 100_000
 DIGITS_401 = "1" + "0" * 400
 """A coordinate too large for a float."""
 REACH_MOCK = ("reach", "--backend", "mock", "--target", "0.25,0.25")
+CAPTURE = (ROOT / "tests" / "data" / "natnet-motive-2.1" / "traffic.pcapng").read_bytes()
+"""Real Motive traffic (see that folder's README)."""
+CAPTURE_PCAP_HEADER = bytes.fromhex("d4c3b2a1020004000000000000000000ffff000001000000")
+"""A classic pcap global header (little-endian, version 2.4, Ethernet)."""
 
 
 CASES: tuple[Case, ...] = (
@@ -552,6 +556,43 @@ CASES: tuple[Case, ...] = (
         "not valid YAML (line 3, column 1): key 'radius' is given twice",
         {"ball.yaml": "shape: sphere\nradius: 0.03\nradius: 0.3\nmass: 0.05\n"},
         "ball.yaml gives radius twice",
+    ),
+    # ---------------------------------------------------------------- motion capture
+    Case(
+        "mocap-decode-folder",
+        ("mocap", "decode", "captures"),
+        "captures: is a directory",
+        {"captures/": ""},
+        "captures is a folder",
+    ),
+    Case(
+        "mocap-decode-empty",
+        ("mocap", "decode", "empty.pcapng"),
+        "empty.pcapng: not a capture file: empty",
+        {"empty.pcapng": b""},
+        "an empty file",
+    ),
+    Case(
+        "mocap-decode-random-bytes",
+        ("mocap", "decode", "rand.bin"),
+        "rand.bin: not a capture file: neither pcap nor pcapng",
+        {"rand.bin": bytes(range(7, 250, 3)) * 4},
+        "bytes that are no capture",
+    ),
+    Case(
+        "mocap-decode-header-cut",
+        ("mocap", "decode", "cut.pcap"),
+        "cut.pcap: pcap header cut short (18 of 24 bytes): nothing to read",
+        {"cut.pcap": CAPTURE_PCAP_HEADER[:18]},
+        "a pcap file cut inside its header",
+    ),
+    Case(
+        "mocap-decode-wrong-port",
+        ("mocap", "decode", "traffic.pcapng", "--port-base", "2000"),
+        "no UDP traffic on ports 2000 and 2001 (--port-base 2000); the capture holds UDP ports "
+        "1511",
+        {"traffic.pcapng": CAPTURE},
+        "the real Motive capture, wrong ports",
     ),
 )
 
