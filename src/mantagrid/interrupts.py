@@ -15,7 +15,9 @@ last command. Inside :func:`stop_on_signals` those signals raise :class:`Interru
 
 Only the first signal raises: one that arrives while the program is cleaning up after it
 is counted and otherwise ignored, so the cleanup finishes (SIGKILL still ends everything).
-Nothing is installed at import.
+Inside :func:`deferred` (the episode loop wraps each control period in it: apply, then
+record) a signal waits until the block ends, so a period that was applied is always
+recorded. Nothing is installed at import.
 """
 
 from __future__ import annotations
@@ -69,6 +71,8 @@ class _State:
     def __init__(self) -> None:
         self.first: int | None = None
         self.ignored = 0
+        self.defer_depth = 0
+        self.pending: int | None = None
 
 
 _state = _State()
@@ -91,10 +95,14 @@ def stop_on_signals(signals: Sequence[int] = STOP_SIGNALS) -> Iterator[None]:
         return
     _state.first = None
     _state.ignored = 0
+    _state.pending = None
 
     def handler(signum: int, frame: FrameType | None) -> None:
-        if _state.first is not None:
+        if _state.first is not None or _state.pending is not None:
             _state.ignored += 1  # already stopping: let the cleanup finish
+            return
+        if _state.defer_depth > 0:
+            _state.pending = signum  # raised when the deferred block ends
             return
         _state.first = signum
         raise Interrupted(signum)
@@ -105,3 +113,22 @@ def stop_on_signals(signals: Sequence[int] = STOP_SIGNALS) -> Iterator[None]:
     finally:
         for sig, old in previous.items():
             signal.signal(sig, old)
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """A stop signal that arrives inside the block takes effect when the block ends.
+
+    For short steps that must not be cut in two, such as a control period's apply and the
+    recording of its row. When the outermost block ends, a pending signal is raised again,
+    so :class:`Interrupted` comes right after the block (also if the block ended with an
+    exception of its own). Outside :func:`stop_on_signals` this changes nothing.
+    """
+    _state.defer_depth += 1
+    try:
+        yield
+    finally:
+        _state.defer_depth -= 1
+        if _state.defer_depth == 0 and _state.pending is not None:
+            signum, _state.pending = _state.pending, None
+            signal.raise_signal(signum)  # the handler, now not deferring, raises

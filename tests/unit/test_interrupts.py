@@ -28,6 +28,7 @@ from mantagrid.experiments.runner import run_trials
 from mantagrid.experiments.trials import Trial
 from mantagrid.interrupts import (
     Interrupted,
+    deferred,
     exit_status,
     interrupted_status,
     received_signal,
@@ -50,7 +51,7 @@ DRIVER = textwrap.dedent(
     def _apply(self, applied):
         count[0] += 1
         if count[0] == stop_at:
-            os.kill(os.getpid(), sig)  # delivered before this period is applied
+            os.kill(os.getpid(), sig)  # arrives while this period is being applied
         return original(self, applied)
 
     MockPlatform._apply = _apply
@@ -82,9 +83,12 @@ def run_stopped(
     return done, folders[0]
 
 
-@pytest.mark.parametrize(("sig", "status"), [("SIGTERM", 143), ("SIGHUP", 129), ("SIGINT", 130)])
+@pytest.mark.parametrize(
+    ("sig", "status", "rows_after"),
+    [("SIGTERM", 143, 0), ("SIGHUP", 129, 0), ("SIGINT", 130, -1)],
+)
 def test_a_signal_mid_run_keeps_every_row_and_marks_the_folder(
-    tmp_path: Path, sig: str, status: int
+    tmp_path: Path, sig: str, status: int, rows_after: int
 ) -> None:
     stop_at = 25
     done, folder = run_stopped(tmp_path, stop_at, sig)
@@ -95,8 +99,11 @@ def test_a_signal_mid_run_keeps_every_row_and_marks_the_folder(
     metadata = read_metadata(folder)
     assert metadata["status"] == f"interrupted: {sig}"
     assert metadata["end_time"] is not None
-    # every control period applied before the signal is on disk, none after it
-    assert read_trajectory(folder).num_rows == stop_at - 1
+    # The signal came inside period `stop_at`'s apply. SIGTERM/SIGHUP: that period is
+    # finished and recorded (the loop defers a stop to the end of the period), and none
+    # after it runs. Ctrl-C stays Python's immediate KeyboardInterrupt: that period is
+    # abandoned before it is applied, and every period before it is recorded.
+    assert read_trajectory(folder).num_rows == stop_at + rows_after
 
 
 def test_without_a_signal_the_same_run_completes(tmp_path: Path) -> None:
@@ -132,6 +139,33 @@ def test_a_second_signal_while_stopping_does_not_interrupt_the_cleanup() -> None
                 pass
             cleaned = True
     assert cleaned
+
+
+def test_a_signal_inside_a_deferred_block_waits_for_its_end() -> None:
+    finished = False
+    with pytest.raises(Interrupted) as caught, stop_on_signals():
+        with deferred():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # the handler has run by now, and deferred the stop
+                pass
+            finished = True
+        pytest.fail("the deferred stop must be raised when the block ends")
+    assert finished
+    assert caught.value.signum == signal.SIGTERM
+
+
+def test_a_deferred_stop_is_not_lost_when_the_block_raises() -> None:
+    with pytest.raises(Interrupted), stop_on_signals():
+        try:
+            with deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                for _ in range(1000):
+                    pass
+                raise ValueError("the period failed")
+        except ValueError:
+            for _ in range(1000):  # a caller that handles the error still stops
+                pass
+        pytest.fail("the deferred stop must not be lost")
 
 
 @pytest.mark.parametrize(

@@ -33,6 +33,7 @@ import numpy as np
 from mantagrid.control.arbiter import ActuatorRequest, ArbitrationRecord, arbitrate
 from mantagrid.errors import ConfigError
 from mantagrid.events import Event
+from mantagrid.interrupts import deferred
 from mantagrid.platform.base import FloatArray, Observation, Platform
 from mantagrid.recording.recorder import Recorder, StepRecord
 from mantagrid.runtime.programs import Program, ProgramGenerator
@@ -191,9 +192,10 @@ def run_episode(
         live_requests = {n: r for n, r in requests.items() if n in running}
         heights, records = mix(live_requests, observation, compensator)
         commands = command_vector(platform, heights)
-        observation = platform.apply(commands)
-        steps += 1
-        hub.step(StepRecord(observation, commands, live_requests, records))
+        with deferred():  # a stop signal waits until the applied period is recorded
+            observation = platform.apply(commands)
+            steps += 1
+            hub.step(StepRecord(observation, commands, live_requests, records))
     unfinished = list(running)
     for entry in running.values():
         entry.generator.close()
