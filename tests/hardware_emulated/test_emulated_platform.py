@@ -1,12 +1,12 @@
 """The hardware backend end to end, over the real serial and UDP code paths.
 
-A *rig* is nine emulated boards (A0-A8, the real firmware compiled for the host, one axis
-each, on ptys and TCP sockets), a NatNet server emulator on loopback (free ports) and a
-:class:`~mantagrid.testing.kinematic.KinematicWorld` (the mock's sliding point
-masses on the surface through the heights the boards *measured*, streamed as mocap
-frames). A platform YAML pointing at them is written into ``tmp_path`` and loaded like a
-real one. Every rig stops its world thread, its server and its processes on exit; the
-autouse fixture checks that no thread or process is left.
+A *rig* (:mod:`mantagrid.testing.rig`) is nine emulated boards (A0-A8, the real firmware
+compiled for the host, one axis each, on ptys and TCP sockets), a NatNet server emulator on
+loopback (free ports) and a :class:`~mantagrid.testing.kinematic.KinematicWorld` (the
+mock's sliding point masses on the surface through the heights the boards *measured*,
+streamed as mocap frames). A platform YAML pointing at them is written into ``tmp_path``
+and loaded like a real one. Every rig stops its world thread, its server and its
+processes on exit; the autouse fixture checks that no thread or process is left.
 
 Pacing: ``platform.pace`` stays true (0.1 s of wall clock per apply), because the
 emulated firmware and the world run in real time; the reach takes about 7 s of wall time.
@@ -22,8 +22,7 @@ import threading
 import time
 from collections import defaultdict
 from collections.abc import Callable, Iterator
-from contextlib import ExitStack, closing, contextmanager
-from dataclasses import dataclass, field
+from contextlib import closing, contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -36,10 +35,6 @@ pytest.importorskip("serial")
 from typer.testing import CliRunner
 
 from mantagrid.cli import app
-from mantagrid.drivers.bus import ActuatorBus, ActuatorState
-from mantagrid.drivers.config import HardwareConfig
-from mantagrid.drivers.link import SerialTransport, open_serial
-from mantagrid.drivers.protocol import parse_request
 from mantagrid.errors import (
     BoardDisconnectedError,
     ConfigError,
@@ -49,31 +44,21 @@ from mantagrid.errors import (
     StalledActuatorError,
 )
 from mantagrid.layout import Layout
-from mantagrid.mocap.natnet.server import (
-    NatNetServer,
-    NatNetServerConfig,
-    PushedPoses,
-)
 from mantagrid.mocap.tracker import MocapCalibration
 from mantagrid.objects import get_object
 from mantagrid.platform.base import Observation, PlacedObject, Scene
 from mantagrid.platform.checks import check_platform
 from mantagrid.platform.hardware.config import (
-    HardwarePlatformConfig,
     load_platform_config,
     parse_platform_config,
 )
 from mantagrid.platform.hardware.platform import HardwarePlatform
-from mantagrid.platform.mock import MockConfig
 from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.recording import StepRecord
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
-from mantagrid.testing.firmware import EmulatedBoard, build_target
-from mantagrid.testing.kinematic import (
-    KinematicWorld,
-    to_mocap_position,
-    to_mocap_quaternion,
-)
+from mantagrid.testing.firmware import build_target
+from mantagrid.testing.kinematic import to_mocap_position, to_mocap_quaternion
+from mantagrid.testing.rig import BOARD_IDS, LAYOUT, M0, SPHERE, Rig, open_rig
 
 pytestmark = [
     pytest.mark.timeout(60),
@@ -84,16 +69,8 @@ pytestmark = [
     ),
 ]
 
-LAYOUT = Layout(2, 2)
-SPHERE = get_object("sphere")
-M0 = LAYOUT.module_center(0)
 TARGET_IN_M1 = (0.15, 0.25)
-BOARD_IDS = [f"A{i}" for i in range(9)]
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "hardware" / "platform-2x2.yaml"
-# A rigid surface with enough drag that a timed pass stops in the next module (as in the
-# mock's reach tests): the world is the mock, not the fabric.
-WORLD = MockConfig(drag_per_s=4.0, static_slope=0.02)
-LOOPBACK = "127.0.0.1"
 runner = CliRunner()
 
 
@@ -119,151 +96,7 @@ def nothing_left_behind() -> Iterator[None]:
     assert not names, f"threads left running: {names}"
 
 
-# ---------------------------------------------------------------------- the wire
-class WireTransport:
-    """A real transport that records what is written and can damage frames."""
-
-    def __init__(self, inner: SerialTransport, url: str, wire: Wire) -> None:
-        self.inner = inner
-        self.url = url
-        self.wire = wire
-
-    @property
-    def timeout(self) -> float | None:
-        return self.inner.timeout
-
-    @timeout.setter
-    def timeout(self, value: float | None) -> None:
-        self.inner.timeout = value
-
-    @property
-    def in_waiting(self) -> int:
-        return self.inner.in_waiting
-
-    def read(self, size: int = 1) -> bytes:
-        if self.url in self.wire.interrupt_reads:
-            self.wire.interrupt_reads.discard(self.url)
-            raise KeyboardInterrupt  # Ctrl-C while waiting for this board's reply
-        data = self.inner.read(size)
-        damage = self.wire.damage_reads.get(self.url)
-        if data and damage and damage[0] > 0 and data[:1] not in (b"\n", b"*"):
-            damage[0] -= 1
-            data = bytes([data[0] ^ 0x01]) + data[1:]  # one bit flipped in a reply
-        return data
-
-    def write(self, data: bytes, /) -> int | None:
-        frames = self.wire.written[self.url]
-        frames.append(data)
-        damage = self.wire.damage_writes.get(self.url, {})
-        how = damage.pop(len(frames), None)
-        if how == "corrupt":
-            data = data[:2] + (b"X" if data[2:3] != b"X" else b"Y") + data[3:]
-        elif how == "truncate":
-            data = data[: len(data) // 2]
-        self.inner.write(data)
-        return len(frames[-1])
-
-    def reset_input_buffer(self) -> None:
-        self.inner.reset_input_buffer()
-
-    def close(self) -> None:
-        self.inner.close()
-
-
-@dataclass
-class Wire:
-    """Every frame written, per port; damage to apply to given writes and reads."""
-
-    written: dict[str, list[bytes]] = field(default_factory=lambda: defaultdict(list))
-    damage_writes: dict[str, dict[int, str]] = field(default_factory=dict)
-    """url -> {write number (1-based, counted since the port was first opened): how}."""
-    damage_reads: dict[str, list[int]] = field(default_factory=dict)
-    """url -> [how many read chunks still to damage]."""
-    interrupt_reads: set[str] = field(default_factory=set)
-    """urls whose next read raises KeyboardInterrupt."""
-
-    def factory(self, url: str, baud: int, timeout: float) -> SerialTransport:
-        return WireTransport(open_serial(url, baud, timeout), url, self)
-
-    def commands(self, url: str, since: int = 0) -> list[str]:
-        out = []
-        for frame in self.written[url][since:]:
-            try:
-                out.append(parse_request(frame).command)
-            except Exception:
-                out.append("?")
-        return out
-
-
-class TappedBus(ActuatorBus):
-    """A real bus that tells the world every height it reads (the fabric follows them)."""
-
-    def __init__(self, config: HardwareConfig, world: KinematicWorld, wire: Wire) -> None:
-        super().__init__(config, transport_factory=wire.factory)
-        self.world = world
-
-    def read_states(self) -> dict[int, ActuatorState]:
-        states = super().read_states()
-        self.world.set_heights({a: s.height_m for a, s in states.items()})
-        return states
-
-
 # ---------------------------------------------------------------------- the rig
-@dataclass
-class Rig:
-    boards: list[EmulatedBoard]
-    server: NatNetServer
-    world: KinematicWorld
-    path: Path
-    wire: Wire = field(default_factory=Wire)
-
-    def config(self) -> HardwarePlatformConfig:
-        return load_platform_config(self.path)
-
-    def url(self, board_id: str) -> str:
-        return self.boards[BOARD_IDS.index(board_id)].url
-
-    def platform(self, **kw: Any) -> HardwarePlatform:
-        return HardwarePlatform(
-            LAYOUT,
-            self.config(),
-            bus_factory=lambda cfg: TappedBus(cfg, self.world, self.wire),
-            **kw,
-        )
-
-    def place(self, *objects: PlacedObject) -> Scene:
-        scene = Scene(objects or (PlacedObject(SPHERE, *M0),))
-        self.world.reset(scene)
-        return scene
-
-
-def rig_yaml(boards: list[EmulatedBoard], server: NatNetServer, **platform: Any) -> dict[str, Any]:
-    return {
-        "boards": [
-            {"id": b.board_id, "port": b.url, "axes": {0: {"actuator": i}}}
-            for i, b in enumerate(boards)
-        ],
-        "timeouts": {"ready_s": 2.0, "reply_s": 0.5, "retries": 2},
-        "watchdog_s": 0.5,
-        "poll_rate_hz": 20,
-        "mocap": {
-            "server_address": LOOPBACK,
-            "local_address": LOOPBACK,
-            "command_port": server.command_port,
-            "data_port": server.data_port,
-            "objects": {"sphere": 1},
-            "staleness_limit_s": 0.2,
-        },
-        "platform": {
-            "grid": "2x2",
-            "homing": "zero",
-            "zero_position_m": 0.2,  # the emulated carriages start mid-stroke: rest height
-            "level_timeout_s": 5.0,
-            **platform,
-        },
-    }
-
-
 @contextmanager
 def make_rig(
     tmp_path: Path,
@@ -272,30 +105,10 @@ def make_rig(
     stall: dict[str, float] | None = None,
     **platform: Any,
 ) -> Iterator[Rig]:
-    poses = PushedPoses()
-    with ExitStack() as stack:
-        boards = [
-            stack.enter_context(
-                EmulatedBoard(
-                    board_id,
-                    axes=1,
-                    transport="pty" if i % 2 == 0 else "tcp",
-                    start_m={0: 0.2},
-                    stall={0: stall[board_id]} if stall and board_id in stall else None,
-                    executable=emulator,
-                )
-            )
-            for i, board_id in enumerate(BOARD_IDS)
-        ]
-        server = NatNetServer(poses, NatNetServerConfig(host=LOOPBACK, command_port=0, data_port=0))
-        stack.enter_context(server)
-        world = KinematicWorld(LAYOUT, poses, {"sphere": 1}, MocapCalibration(), config=WORLD)
-        stack.enter_context(world)
-        path = tmp_path / "platform.yaml"
-        path.write_text(yaml.safe_dump(rig_yaml(boards, server, **platform)))
-        yield Rig(boards, server, world, path)
-        assert not world.errors, world.errors
-    assert not any(b.running for b in boards)
+    with open_rig(tmp_path, emulator, stall=stall, **platform) as rig:
+        yield rig
+        assert not rig.world.errors, rig.world.errors
+    assert not any(b.running for b in rig.boards)
 
 
 @pytest.fixture

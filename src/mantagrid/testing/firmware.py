@@ -226,6 +226,8 @@ class EmulatedBoard:
     ``stall``: axis -> hardware height (m) above which upward steps are lost (``None``: all
     upward steps, from the start). ``lost_encoder``: axis -> seconds after start when its
     AS5600 stops answering. ``start_m``: axis -> carriage start height above the bottom stop.
+    ``tcp_port``: the port to serve on with ``transport="tcp"`` (0: any free one); give the
+    port of a board that was killed to plug it back in at the same URL.
     """
 
     def __init__(
@@ -234,6 +236,7 @@ class EmulatedBoard:
         axes: int = 1,
         *,
         transport: Literal["pty", "tcp"] = "pty",
+        tcp_port: int = 0,
         watchdog_ms: int | None = None,
         boot_ms: int = 100,
         reset_on_open: bool = True,
@@ -255,7 +258,9 @@ class EmulatedBoard:
         self.startup_timeout_s = startup_timeout_s
         self._executable = executable
         args = ["--id", board_id, "--axes", str(axes), "--boot-ms", str(boot_ms)]
-        args += ["--tcp", "0"] if transport == "tcp" else ["--pty"]
+        if not 0 <= tcp_port <= 65535:
+            raise HardwareError(f"tcp_port must be 0 to 65535, got {tcp_port!r}")
+        args += ["--tcp", str(tcp_port)] if transport == "tcp" else ["--pty"]
         args += ["--noise", str(noise_counts), "--seed", str(seed)]
         if watchdog_ms is not None:
             args += ["--watchdog-ms", str(watchdog_ms)]
