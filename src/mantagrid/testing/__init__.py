@@ -5,7 +5,12 @@
   (:class:`~.firmware.EmulatedBoard`); ``python -m mantagrid.testing.firmware`` for humans;
 - :mod:`.kinematic`: :class:`~.kinematic.KinematicWorld`, objects sliding on a surface
   that follows the heights the emulated boards measured, streamed as mocap frames through
-  the NatNet server emulator.
+  the NatNet server emulator;
+- :mod:`.rig`: the emulated rig (nine boards, the NatNet server emulator, the world, a
+  platform YAML; :func:`~.rig.open_rig`) and its fault injection (damaged frames, a board
+  unplugged and plugged back at the same URL, mocap dropouts);
+- :mod:`.soak_plan` and :mod:`.soak`: a soak, many reach tasks on the rig with faults
+  injected, run by a supervisor process around a worker (``benchmarks/soak.py``).
 
 The NatNet server emulator itself is a product feature (``mantagrid mocap serve``) and
 lives in :mod:`mantagrid.mocap.natnet.server`.

@@ -1,0 +1,797 @@
+"""A soak: many reach tasks on the emulated hardware with faults injected, nothing lost.
+
+Two processes. The **supervisor** (:func:`run_soak`) writes the plan
+(:mod:`.soak_plan`) into the output folder, starts a **worker**
+(``python -m mantagrid.testing.soak worker --out DIR``), reads the worker's progress (one
+JSON object per line on its stdout), and
+
+- keeps a per-task watchdog: a task that has not ended ``timeout_s + WATCHDOG_SLACK_S``
+  after it started is a **hang**: the worker is killed, the task recorded as ``hang`` and a
+  new worker started;
+- sends SIGTERM to the worker during the tasks the plan says (the ``sigterm`` fault),
+  expects it to exit with status 143 (128 + SIGTERM), and starts a new worker, which
+  resumes at the first unfinished task;
+- at the end checks every run folder (:func:`check_run_folder`) and writes the figures
+  (:func:`summarise`) as ``soak.json`` and ``soak.md``.
+
+The worker (:func:`run_worker`) opens a rig (:func:`~.rig.open_rig`: nine boards, the
+Motive emulator, the kinematic world) and one :class:`HardwarePlatform` on it, and runs
+the unfinished tasks of the plan in order, each into its own run folder
+(``runs/task-NNNNN-aA``, attempt ``A``), through :func:`run_task`: the task's fault is
+injected by a recorder at the planned control period (:class:`FaultInjector`) or, for a
+stall and a lost encoder, by plugging in a faulty board before the task (both are options
+of the emulator at its start). After each task it appends the task's record to
+``ledger.jsonl`` (flushed and synced: a task is either in the ledger or run again) with its
+memory (``VmRSS``) and open file descriptors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import selectors
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+from mantagrid.errors import MantagridError, RunFolderError
+from mantagrid.events import Event
+from mantagrid.interrupts import Interrupted, stop_on_signals
+from mantagrid.platform.base import PlacedObject
+from mantagrid.platform.hardware.platform import HardwarePlatform
+from mantagrid.recording import RunFolder, RunRecorder, StepRecord, read_metadata
+from mantagrid.recording.trajectory import PART_PATTERN, TRAJECTORY_DIR
+from mantagrid.runtime.reach import ReachConfig, ReachResult, ReachTask, run_reach
+from mantagrid.testing.firmware import build_emulator
+from mantagrid.testing.rig import SPHERE, START_M, Rig, lean_wire, open_rig
+from mantagrid.testing.soak_plan import (
+    FAULT_KINDS,
+    REACH_OUTCOMES,
+    STALE_WAIT_S,
+    STALL_ABOVE_M,
+    Fault,
+    TaskPlan,
+    documented_events,
+    documented_outcomes,
+    plan_soak,
+)
+
+PLAN_FILE = "plan.json"
+LEDGER_FILE = "ledger.jsonl"
+RUNS_DIR = "runs"
+WORKER_LOG = "worker.log"
+WATCHDOG_SLACK_S = 30.0
+"""A task may take this much longer than its timeout (reset, fault delays) before it is a hang."""
+STARTUP_S = 60.0
+"""A worker must have its rig up (and every later silence must end) within this."""
+SIGTERM_GRACE_S = 20.0
+"""A worker told to stop must exit within this (else it is a hang)."""
+MAX_RESTARTS = 50
+
+
+# ---------------------------------------------------------------------- the process
+def process_sample() -> dict[str, int]:
+    """This process' resident memory (kB, ``/proc/self/status``) and open descriptors."""
+    rss_kb = 0
+    with open("/proc/self/status", encoding="ascii") as status:
+        for line in status:
+            if line.startswith("VmRSS:"):
+                rss_kb = int(line.split()[1])
+    return {"rss_kb": rss_kb, "fds": len(os.listdir("/proc/self/fd"))}
+
+
+def _emit(stream: IO[str], **message: Any) -> None:
+    stream.write(json.dumps(message) + "\n")
+    stream.flush()
+
+
+def _append_line(path: Path, record: Mapping[str, Any]) -> None:
+    with path.open("a", encoding="utf-8") as ledger:
+        ledger.write(json.dumps(record) + "\n")
+        ledger.flush()
+        os.fsync(ledger.fileno())
+
+
+def read_ledger(out: Path) -> list[dict[str, Any]]:
+    """Every record of ``ledger.jsonl`` (a torn last line is ignored)."""
+    path = out / LEDGER_FILE
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text(encoding="utf-8").splitlines():
+        with contextlib.suppress(json.JSONDecodeError):
+            records.append(json.loads(line))
+    return records
+
+
+def read_plan(out: Path) -> list[TaskPlan]:
+    data = json.loads((out / PLAN_FILE).read_text(encoding="utf-8"))
+    return [TaskPlan.from_dict(item) for item in data["tasks"]]
+
+
+# ---------------------------------------------------------------------- one task
+class FaultInjector:
+    """A loop recorder that injects a task's fault at its control period, and undoes it.
+
+    :meth:`before` runs before the task (a stall or a lost encoder: a faulty board is
+    plugged in at the same URL), :meth:`after` after it, whatever happened (the board
+    plugged back, the gate opened, the rigid body shown). ``injected`` says whether the
+    fault happened at all (a task can end before its planned period).
+    """
+
+    def __init__(self, rig: Rig, platform: HardwarePlatform, fault: Fault | None) -> None:
+        self.rig = rig
+        self.platform = platform
+        self.fault = fault
+        self.steps = 0
+        self.injected = False
+        self.events: Counter[str] = Counter()
+        self._until: float | None = None
+        self._swapped: str | None = None
+        self._swapped_at = 0.0
+        self._unplugged: str | None = None
+
+    def before(self) -> None:
+        fault = self.fault
+        if fault is None or fault.kind not in ("stall", "lost_encoder"):
+            return
+        assert fault.board is not None
+        self._swap(fault.board, fault)
+        self._swapped_at = time.monotonic()
+        self.injected = True
+
+    def _swap(self, board_id: str, fault: Fault | None) -> None:
+        """Plug a new board (faulty or healthy) in place of ``board_id``, at its URL."""
+        bus = self.platform.bus
+        if bus is not None:
+            # the host sees the port go away (a pulled USB device): the next reset
+            # reconnects and re-homes the board
+            bus.connections[board_id].close()
+        stall = START_M + STALL_ABOVE_M if fault is not None and fault.kind == "stall" else None
+        lost = fault.delay_s if fault is not None and fault.kind == "lost_encoder" else None
+        self.rig.replug(board_id, stall=stall, lost_encoder_after_s=lost)
+        self._swapped = board_id if fault is not None else None
+
+    def record_step(self, step: StepRecord) -> None:
+        self.steps += 1
+        self.events.update(e.kind for e in step.observation.events)
+        fault = self.fault
+        if fault is None:
+            return
+        if self._until is not None and time.monotonic() >= self._until:
+            self._restore()
+        if self.injected or self.steps != fault.step:
+            return
+        if fault.kind == "unplug":
+            assert fault.board is not None
+            self.rig.unplug(fault.board)
+            self._unplugged = fault.board
+        elif fault.kind == "frames":
+            assert fault.board is not None
+            url = self.rig.url(fault.board)
+            self.rig.wire.damage_next_writes(url, {1: "corrupt", 3: "truncate"})
+            self.rig.wire.damage_reads[self.rig.url(_other(fault.board))] = [1]
+        elif fault.kind == "mocap_dropout":
+            assert self.rig.gate is not None
+            self.rig.gate.close()
+            self._until = time.monotonic() + fault.duration_s
+        elif fault.kind == "rigid_body_lost":
+            self.rig.world.hide(SPHERE.name)
+            self._until = time.monotonic() + fault.duration_s
+        else:
+            return
+        self.injected = True
+
+    def record_event(self, event: Event, source: str | None) -> None:
+        return None
+
+    def _restore(self) -> None:
+        self._until = None
+        if self.rig.gate is not None:
+            self.rig.gate.open()
+        self.rig.world.show(SPHERE.name)
+
+    def after(self) -> None:
+        """Undo the fault: open the gate, show the body, plug the board back in.
+
+        A lost encoder counts as injected only if the task lasted until the encoder went.
+        """
+        fault = self.fault
+        if fault is not None and fault.kind == "lost_encoder" and self.injected:
+            self.injected = time.monotonic() >= self._swapped_at + fault.delay_s
+        self._restore()
+        for url in list(self.rig.wire.damage_writes):
+            self.rig.wire.damage_writes.pop(url)
+        self.rig.wire.damage_reads.clear()
+        if self._unplugged is not None:
+            self.rig.replug(self._unplugged)
+            self._unplugged = None
+        if self._swapped is not None:
+            self._swap(self._swapped, None)
+
+
+def _other(board_id: str) -> str:
+    return f"A{(int(board_id[1:]) + 4) % 9}"
+
+
+def reach_config(plan: TaskPlan) -> ReachConfig:
+    """The executor's settings for a soak task (timed passes, short settle)."""
+    return ReachConfig(
+        mode="timed",
+        timeout_s=plan.timeout_s,
+        stale_wait_s=STALE_WAIT_S,
+        success={"settle_time_s": 0.3},
+    )
+
+
+def _fault_outcome(log: Sequence[Event]) -> str | None:
+    """The kind of the last fault that stopped a call (the platform logs it with ``where``)."""
+    stops = [e.kind for e in log if "where" in e.data]
+    return stops[-1] if stops else None
+
+
+def run_task(
+    rig: Rig, platform: HardwarePlatform, plan: TaskPlan, runs: Path, attempt: int = 0
+) -> dict[str, Any]:
+    """Run one planned task into a new run folder; its record (see :func:`run_worker`).
+
+    An :class:`~mantagrid.interrupts.Interrupted` is re-raised after the folder got its
+    summary (the folder marks itself interrupted).
+    """
+    name = f"task-{plan.index:05d}-a{attempt}"
+    config = {"soak_task": plan.to_dict(), "attempt": attempt, "platform": platform.describe()}
+    folder = RunFolder(runs / name, config=config, seed=plan.index)
+    injector = FaultInjector(rig, platform, plan.fault)
+    logged = len(platform.fault_log)
+    started = time.monotonic()
+    result: ReachResult | None = None
+    error: str | None = None
+    outcome: str
+    reset = [False]  # the task's reset was called: the platform counts its periods
+    record: dict[str, Any] = {"task": plan.index, "attempt": attempt, "run_dir": str(folder.path)}
+
+    def summary(outcome: str) -> dict[str, Any]:
+        faults = platform.fault_log[logged:]
+        events = injector.events + Counter(e.kind for e in faults)
+        return {
+            **record,
+            "outcome": outcome,
+            "kind": plan.kind,
+            "fault": None if plan.fault is None else plan.fault.kind,
+            "injected": injector.injected,
+            "expected": sorted(documented_outcomes(plan.fault if injector.injected else None)),
+            "events": dict(sorted(events.items())),
+            "periods": round(platform.time_s / platform.control_period_s) if reset[0] else 0,
+            "rows_recorded": injector.steps,
+            "error": error,
+            "result": None if result is None else result.to_dict(),
+            "wall_s": round(time.monotonic() - started, 3),
+        }
+
+    with folder:
+        try:
+            injector.before()
+            rig.place(PlacedObject(SPHERE, *plan.start))
+            reset[0] = True
+            result = run_reach(
+                platform,
+                ReachTask(SPHERE, plan.start, plan.target),
+                reach_config(plan),
+                seed=plan.index,
+                recorders=[RunRecorder(folder), injector],
+            )
+            outcome = result.outcome
+        except KeyboardInterrupt:
+            injector.after()
+            folder.write_summary(summary("interrupted"))
+            raise
+        except Exception as exc:  # a fault that stopped the task: its outcome is the kind
+            error = f"{type(exc).__name__}: {exc}"
+            outcome = _fault_outcome(platform.fault_log[logged:]) or f"error:{type(exc).__name__}"
+        injector.after()
+        done = summary(outcome)
+        folder.write_summary(done)
+        if error is not None:
+            folder.fail(error)
+    return done
+
+
+# ---------------------------------------------------------------------- the worker
+def run_worker(out: Path, stdout: IO[str] = sys.stdout) -> int:
+    """Run the plan's unfinished tasks (see the module docstring); the exit status."""
+    plan = read_plan(out)
+    runs = out / RUNS_DIR
+    runs.mkdir(exist_ok=True)
+    ledger = read_ledger(out)
+    finished = {r["task"] for r in ledger if r.get("finished")}
+    attempts = Counter(r["task"] for r in ledger)
+    life = os.getpid()
+    with stop_on_signals(), contextlib.ExitStack() as stack:
+        emulator = build_emulator()
+        rig = stack.enter_context(
+            open_rig(out / "rig" / str(life), emulator, stable_ports=True, wire=lean_wire())
+        )
+        platform = rig.platform()
+        stack.callback(platform.close)
+        _emit(stdout, event="ready", pid=life, **process_sample())
+        for task in plan:
+            if task.index in finished:
+                continue
+            attempt = attempts[task.index]
+            _emit(stdout, event="start", task=task.index, attempt=attempt)
+            try:
+                record = run_task(rig, platform, task, runs, attempt)
+            except Interrupted as exc:
+                _append_line(
+                    out / LEDGER_FILE,
+                    {
+                        "task": task.index,
+                        "attempt": attempt,
+                        "finished": False,
+                        "outcome": "interrupted",
+                        "signal": exc.signum,
+                        "worker": life,
+                        **process_sample(),
+                    },
+                )
+                raise
+            record.update(finished=True, worker=life, **process_sample())
+            _append_line(out / LEDGER_FILE, record)
+            _emit(stdout, event="done", **record)
+    _emit(stdout, event="finished")
+    return 0
+
+
+# ---------------------------------------------------------------------- run folders
+@dataclass
+class FolderCheck:
+    """What :func:`check_run_folder` found."""
+
+    path: str
+    status: str | None = None
+    outcome: str | None = None
+    periods: int | None = None
+    rows: int = 0
+    problems: list[str] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return not self.problems
+
+    @property
+    def rows_lost(self) -> int:
+        return max(0, (self.periods or 0) - self.rows)
+
+
+def check_run_folder(path: Path) -> FolderCheck:
+    """Is the folder complete and readable: a final status, every trajectory part, a
+    summary whose outcome agrees with the status, one row per control period it ran."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    check = FolderCheck(str(path))
+    try:
+        check.status = str(read_metadata(path).get("status"))
+    except RunFolderError as exc:
+        check.problems.append(str(exc))
+    if check.status in (None, "None", "running"):
+        check.problems.append(f"status {check.status!r} is not final")
+    for part in sorted((path / TRAJECTORY_DIR).glob(PART_PATTERN)):
+        try:
+            check.rows += pq.read_table(part).num_rows
+        except (OSError, pa.ArrowException) as exc:
+            check.problems.append(f"unreadable {part.name}: {exc}")
+    try:
+        summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        check.problems.append(f"summary.json: {exc}")
+        return check
+    check.outcome = summary.get("outcome")
+    check.periods = summary.get("periods")
+    if check.periods != check.rows:
+        check.problems.append(f"{check.periods} control periods but {check.rows} rows")
+    status = check.status or ""
+    if check.outcome in REACH_OUTCOMES:
+        agrees = status == "completed"
+    elif check.outcome == "interrupted":
+        agrees = status.startswith("interrupted")
+    else:
+        agrees = status.startswith("failed")
+    if not agrees:
+        check.problems.append(f"outcome {check.outcome!r} but status {status!r}")
+    return check
+
+
+# ---------------------------------------------------------------------- the supervisor
+@dataclass
+class SoakConfig:
+    tasks: int = 1000
+    seed: int = 0
+    fault_rate: float = 0.3
+    out: Path = Path("soak-out")
+    python: str = sys.executable
+    progress: Callable[[str], None] | None = None
+    progress_every: int = 25
+    watchdog_slack_s: float = WATCHDOG_SLACK_S
+
+
+@dataclass
+class _Lives:
+    """What the supervisor saw of its workers."""
+
+    restarts: int = 0
+    hangs: list[dict[str, Any]] = field(default_factory=list)
+    sigterms: list[dict[str, Any]] = field(default_factory=list)
+    exits: list[int] = field(default_factory=list)
+    samples: list[dict[str, Any]] = field(default_factory=list)
+
+
+def run_soak(config: SoakConfig) -> dict[str, Any]:
+    """Plan, supervise the workers to the end, check the folders; the figures."""
+    out = config.out
+    out.mkdir(parents=True, exist_ok=True)
+    plans = plan_soak(config.tasks, config.seed, config.fault_rate)
+    plan_doc = {"seed": config.seed, "fault_rate": config.fault_rate}
+    (out / PLAN_FILE).write_text(
+        json.dumps({**plan_doc, "tasks": [p.to_dict() for p in plans]}, indent=1)
+    )
+    by_index = {p.index: p for p in plans}
+    lives = _Lives()
+    started = time.monotonic()
+    say = config.progress or (lambda line: None)
+    while True:
+        ledger = read_ledger(out)
+        if {r["task"] for r in ledger if r.get("finished")} >= set(by_index):
+            break
+        if lives.restarts > MAX_RESTARTS:
+            say(f"giving up after {lives.restarts} worker restarts")
+            break
+        rc = _supervise_one(config, by_index, lives, started, say)
+        lives.exits.append(rc)
+        lives.restarts += 1
+    wall_s = time.monotonic() - started
+    checks = [check_run_folder(p) for p in sorted((out / RUNS_DIR).glob("task-*"))]
+    figures = summarise(config, plans, read_ledger(out), checks, lives, wall_s)
+    (out / "soak.json").write_text(json.dumps(figures, indent=2) + "\n")
+    (out / "soak.md").write_text(soak_markdown(figures))
+    return figures
+
+
+def _supervise_one(
+    config: SoakConfig,
+    plans: Mapping[int, TaskPlan],
+    lives: _Lives,
+    started: float,
+    say: Callable[[str], None],
+) -> int:
+    """Run one worker to its exit (or kill it at a hang); its exit status."""
+    out = config.out
+    command = [config.python, "-m", "mantagrid.testing.soak", "worker", "--out", str(out)]
+    with (out / WORKER_LOG).open("ab") as log:
+        worker = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=log)
+    assert worker.stdout is not None
+    selector = selectors.DefaultSelector()
+    selector.register(worker.stdout, selectors.EVENT_READ)
+    deadline = time.monotonic() + STARTUP_S
+    current: tuple[int, int] | None = None
+    term_at: float | None = None
+    termed: dict[str, Any] | None = None
+    buffer = b""
+    eof = False
+    try:
+        while not eof:
+            now = time.monotonic()
+            if term_at is not None and now >= term_at and termed is not None:
+                worker.send_signal(signal.SIGTERM)
+                termed["sent"] = True
+                term_at = None
+                deadline = now + SIGTERM_GRACE_S
+            wait = deadline - now if term_at is None else min(deadline, term_at) - now
+            if wait <= 0:
+                hang = {
+                    "task": current[0] if current else None,
+                    "during": "task" if current else "start",
+                    "sigterm": termed is not None,
+                }
+                lives.hangs.append(hang)
+                say(f"HANG: {hang}; killing the worker")
+                worker.kill()
+                if current is not None:
+                    _append_line(
+                        out / LEDGER_FILE,
+                        {
+                            "task": current[0],
+                            "attempt": current[1],
+                            "finished": True,
+                            "outcome": "hang",
+                        },
+                    )
+                break
+            if not selector.select(wait):
+                continue
+            chunk = os.read(worker.stdout.fileno(), 65536)
+            eof = not chunk
+            buffer += chunk
+            *lines, buffer = buffer.split(b"\n")
+            for line in lines:
+                try:
+                    message = json.loads(line)
+                except json.JSONDecodeError:
+                    say(f"worker: {line.decode(errors='replace')}")  # not a progress line
+                    continue
+                event = message.get("event")
+                now = time.monotonic()
+                if event == "ready":
+                    lives.samples.append({"at": "ready", **message})
+                    deadline = now + STARTUP_S
+                elif event == "start":
+                    current = (int(message["task"]), int(message["attempt"]))
+                    plan = plans[current[0]]
+                    deadline = now + plan.timeout_s + config.watchdog_slack_s
+                    fault = plan.fault
+                    if fault is not None and fault.kind == "sigterm" and current[1] == 0:
+                        term_at = now + fault.delay_s
+                        termed = {"task": current[0], "sent": False}
+                elif event == "done":
+                    if termed is not None and not termed["sent"]:
+                        term_at, termed = None, None  # the task ended before its signal
+                    lives.samples.append({"at": "done", **message})
+                    _progress(message, plans, lives, started, config, say)
+                    current = None
+                    deadline = now + STARTUP_S
+    finally:
+        selector.close()
+        worker.stdout.close()
+        try:
+            rc = worker.wait(timeout=SIGTERM_GRACE_S)
+        except subprocess.TimeoutExpired:
+            worker.kill()
+            rc = worker.wait()
+    if termed is not None and termed["sent"]:
+        termed["exit_status"] = rc
+        lives.sigterms.append(termed)
+        say(f"task {termed['task']}: SIGTERM sent, worker exited {rc}; restarting")
+    elif rc != 0:
+        say(f"worker exited {rc}; restarting")
+    return rc
+
+
+def _progress(
+    message: Mapping[str, Any],
+    plans: Mapping[int, TaskPlan],
+    lives: _Lives,
+    started: float,
+    config: SoakConfig,
+    say: Callable[[str], None],
+) -> None:
+    done = sum(1 for s in lives.samples if s["at"] == "done")
+    fault = message.get("fault")
+    odd = message["outcome"] not in message["expected"]
+    if fault or odd or done % config.progress_every == 0:
+        elapsed = time.monotonic() - started
+        note = "" if message["injected"] else ", not injected"
+        if fault == "sigterm":
+            note = f", attempt {message['attempt']}"
+        say(
+            f"task {message['task'] + 1}/{len(plans)} {message['outcome']}"
+            + (f" (fault {fault}{note})" if fault else "")
+            + (" UNEXPECTED" if odd else "")
+            + f"  [{done} done, {elapsed / 60:.1f} min, rss {message['rss_kb'] / 1024:.0f} MiB,"
+            f" {message['fds']} fds]"
+        )
+
+
+# ---------------------------------------------------------------------- the figures
+def summarise(
+    config: SoakConfig,
+    plans: Sequence[TaskPlan],
+    ledger: Sequence[Mapping[str, Any]],
+    checks: Sequence[FolderCheck],
+    lives: _Lives,
+    wall_s: float,
+) -> dict[str, Any]:
+    """The soak's figures (what ``soak.json`` holds)."""
+    final = {r["task"]: r for r in ledger if r.get("finished")}
+    by_dir = {c.path: c for c in checks}
+    faults: dict[str, dict[str, int]] = {
+        k: {
+            "planned": 0,
+            "injected": 0,
+            "documented_outcome": 0,
+            "documented_events": 0,
+            "survived": 0,
+        }
+        for k in FAULT_KINDS
+    }
+    unexpected: list[dict[str, Any]] = []
+    for plan in plans:
+        record = final.get(plan.index)
+        if plan.fault is None or record is None:
+            if record is not None and record["outcome"] not in record.get("expected", ()):
+                unexpected.append({"task": plan.index, "outcome": record["outcome"]})
+            continue
+        tally = faults[plan.fault.kind]
+        tally["planned"] += 1
+        if plan.fault.kind == "sigterm":
+            _tally_sigterm(plan, tally, ledger, lives, by_dir, record)
+            continue
+        if not record.get("injected"):
+            continue
+        tally["injected"] += 1
+        outcome_ok = record["outcome"] in documented_outcomes(plan.fault)
+        events_ok = documented_events(plan.fault) <= set(record.get("events", {}))
+        tally["documented_outcome"] += outcome_ok
+        tally["documented_events"] += events_ok
+        folder = by_dir.get(record["run_dir"])
+        nxt = final.get(plan.index + 1)
+        went_on = nxt is None or nxt["outcome"] in REACH_OUTCOMES or bool(nxt.get("fault"))
+        if outcome_ok and events_ok and folder is not None and folder.complete and went_on:
+            tally["survived"] += 1
+        elif not outcome_ok:
+            unexpected.append(
+                {"task": plan.index, "fault": plan.fault.kind, "outcome": record["outcome"]}
+            )
+    outcomes = Counter(r["outcome"] for r in final.values())
+    samples = [s for s in ledger if "rss_kb" in s]
+    ready = [s for s in lives.samples if s["at"] == "ready"]
+    # start: the first worker with its rig up, before any task; end: after the last task
+    first = ready[0] if ready else samples[0] if samples else {}
+    last = samples[-1] if samples else {}
+    finished = len(final)
+    return {
+        "config": {"tasks": config.tasks, "seed": config.seed, "fault_rate": config.fault_rate},
+        "tasks_planned": len(plans),
+        "tasks_finished": finished,
+        "attempts": len(ledger),
+        "outcomes": dict(sorted(outcomes.items())),
+        "faults": faults,
+        "unexpected_outcomes": unexpected,
+        "run_folders": len(checks),
+        "run_folders_complete": sum(c.complete for c in checks),
+        "incomplete_folders": [
+            {"path": c.path, "problems": c.problems} for c in checks if not c.complete
+        ],
+        "control_periods": sum(c.periods or 0 for c in checks),
+        "rows": sum(c.rows for c in checks),
+        "rows_lost": sum(c.rows_lost for c in checks),
+        "hangs": len(lives.hangs),
+        "hang_details": lives.hangs,
+        "worker_starts": lives.restarts,
+        "worker_exits": lives.exits,
+        "memory_kb": {
+            "start": first.get("rss_kb"),
+            "end": last.get("rss_kb"),
+            "after_first_task": samples[0]["rss_kb"] if samples else None,
+            "max": max((s["rss_kb"] for s in samples), default=None),
+        },
+        "fds": {
+            "start": first.get("fds"),
+            "end": last.get("fds"),
+            "after_first_task": samples[0]["fds"] if samples else None,
+            "max": max((s["fds"] for s in samples), default=None),
+        },
+        "per_worker": _per_worker(samples),
+        "wall_s": round(wall_s, 1),
+        "tasks_per_min": round(finished / (wall_s / 60.0), 2) if wall_s > 0 else None,
+    }
+
+
+def _tally_sigterm(
+    plan: TaskPlan,
+    tally: dict[str, int],
+    ledger: Sequence[Mapping[str, Any]],
+    lives: _Lives,
+    folders: Mapping[str, FolderCheck],
+    record: Mapping[str, Any],
+) -> None:
+    sent = [s for s in lives.sigterms if s["task"] == plan.index and s["sent"]]
+    if not sent:
+        return
+    tally["injected"] += 1
+    interrupted = [
+        r for r in ledger if r["task"] == plan.index and r.get("outcome") == "interrupted"
+    ]
+    stopped = any(s.get("exit_status") == 128 + signal.SIGTERM for s in sent)
+    checks = [c for p, c in folders.items() if Path(p).name == f"task-{plan.index:05d}-a0"]
+    marked = bool(checks) and (checks[0].status or "").startswith("interrupted: SIGTERM")
+    tally["documented_outcome"] += bool(interrupted) and stopped and marked
+    tally["documented_events"] += bool(checks) and checks[0].outcome == "interrupted"
+    resumed = record.get("attempt", 0) >= 1 and record["outcome"] != "hang"
+    if interrupted and stopped and marked and resumed and checks[0].complete:
+        tally["survived"] += 1
+
+
+def _per_worker(samples: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    lives: dict[int, list[Mapping[str, Any]]] = {}
+    for s in samples:
+        lives.setdefault(int(s.get("worker", 0)), []).append(s)
+    return [
+        {
+            "tasks": len(ss),
+            "rss_kb": [ss[0]["rss_kb"], ss[-1]["rss_kb"]],
+            "fds": [ss[0]["fds"], ss[-1]["fds"]],
+        }
+        for ss in lives.values()
+    ]
+
+
+def soak_markdown(f: Mapping[str, Any]) -> str:
+    """``soak.md``: the figures as tables."""
+    mem, fds = f["memory_kb"], f["fds"]
+
+    def mib(kb: int | None) -> str:
+        return "-" if kb is None else f"{kb / 1024:.1f} MiB"
+
+    lines = [
+        "# Soak: reach tasks on the emulated hardware with injected faults",
+        "",
+        f"Config: {f['config']['tasks']} tasks, seed {f['config']['seed']}, fault rate "
+        f"{f['config']['fault_rate']}.",
+        "",
+        "| figure | value |",
+        "|---|---|",
+        f"| tasks finished / planned | {f['tasks_finished']} / {f['tasks_planned']} |",
+        f"| task attempts (an interrupted task runs again) | {f['attempts']} |",
+        f"| run folders complete | {f['run_folders_complete']} / {f['run_folders']} |",
+        f"| control periods / trajectory rows / rows lost | {f['control_periods']} / "
+        f"{f['rows']} / {f['rows_lost']} |",
+        f"| hangs | {f['hangs']} |",
+        f"| worker starts (exit statuses) | {f['worker_starts']} ({f['worker_exits']}) |",
+        "| worker memory (RSS): rig up / after the first task / after the last / max | "
+        f"{mib(mem['start'])} / {mib(mem['after_first_task'])} / {mib(mem['end'])} / "
+        f"{mib(mem['max'])} |",
+        "| worker open fds: rig up / after the first task / after the last / max | "
+        f"{fds['start']} / {fds['after_first_task']} / {fds['end']} / {fds['max']} |",
+        f"| wall time | {f['wall_s'] / 60:.1f} min ({f['tasks_per_min']} tasks/min) |",
+        "",
+        "| outcome | tasks |",
+        "|---|---|",
+        *[f"| {k} | {v} |" for k, v in f["outcomes"].items()],
+        "",
+        "| fault | planned | injected | documented outcome | documented events | survived |",
+        "|---|---|---|---|---|---|",
+        *[
+            f"| {k} | {v['planned']} | {v['injected']} | {v['documented_outcome']} | "
+            f"{v['documented_events']} | {v['survived']} |"
+            for k, v in f["faults"].items()
+        ],
+        "",
+    ]
+    if f["unexpected_outcomes"]:
+        lines += ["Unexpected outcomes:", ""]
+        lines += [f"- {json.dumps(u)}" for u in f["unexpected_outcomes"]]
+        lines.append("")
+    if f["incomplete_folders"]:
+        lines += ["Incomplete run folders:", ""]
+        lines += [f"- {json.dumps(u)}" for u in f["incomplete_folders"]]
+        lines.append("")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------- command line
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m mantagrid.testing.soak worker --out DIR`` (the supervisor starts it)."""
+    parser = argparse.ArgumentParser(prog="python -m mantagrid.testing.soak")
+    commands = parser.add_subparsers(dest="command", required=True)
+    worker = commands.add_parser("worker", help="run the unfinished tasks of DIR/plan.json")
+    worker.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+    try:
+        return run_worker(args.out)
+    except Interrupted as exc:
+        return 128 + exc.signum
+    except MantagridError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
