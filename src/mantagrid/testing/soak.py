@@ -202,7 +202,8 @@ class FaultInjector:
     def after(self) -> None:
         """Undo the fault: open the gate, show the body, plug the board back in.
 
-        A lost encoder counts as injected only if the task lasted until the encoder went.
+        A lost encoder counts as injected only if the task lasted until the encoder went, an
+        unplugged board only if the platform missed it before the task ended.
         """
         fault = self.fault
         if fault is not None and fault.kind == "lost_encoder" and self.injected:
@@ -212,6 +213,14 @@ class FaultInjector:
             self.rig.wire.damage_writes.pop(url)
         self.rig.wire.damage_reads.clear()
         if self._unplugged is not None:
+            bus = self.platform.bus
+            conn = None if bus is None else bus.connections[self._unplugged]
+            if conn is not None and conn.connected:
+                # the task ended in the period the board was pulled: the platform never
+                # missed it, so the fault did not happen during the task; close the
+                # host's end as for a swap, so that the next reset reconnects it
+                self.injected = False
+                conn.close()
             self.rig.replug(self._unplugged)
             self._unplugged = None
         if self._swapped is not None:
@@ -279,8 +288,12 @@ def run_task(
     with folder:
         try:
             injector.before()
-            rig.place(PlacedObject(SPHERE, *plan.start))
+            scene = rig.place(PlacedObject(SPHERE, *plan.start))
             reset[0] = True
+            # level the surface the last task left tilted, then put the object down on it
+            # (a person places it on a level sheet; on a tilted one it would slide away)
+            platform.reset(scene)
+            rig.place(PlacedObject(SPHERE, *plan.start))
             result = run_reach(
                 platform,
                 ReachTask(SPHERE, plan.start, plan.target),
