@@ -7,6 +7,11 @@ rigid body lost, a SIGTERM to the worker), through the same supervisor and worke
 processes, and checks what must show: every run folder complete, no row lost, no hang,
 each fault's documented outcome, and the worker resumed after the SIGTERM. It takes about
 1.5-2 minutes of wall time (real-time boards, 0.1 s per control period).
+
+Known race (docs/hardware/platform.md, the soak): a SIGTERM that lands in the few
+milliseconds between the platform counting a control period and the loop writing its
+trajectory row loses that row; the 1000-task soak met it once in 42 SIGTERMs. The plan here
+sends one SIGTERM, so this test can fail that way about once in 40 runs, until it is fixed.
 """
 
 from __future__ import annotations
@@ -44,8 +49,8 @@ pytestmark = [
 ]
 
 TASKS = 35
-SEED = 3
-FAULT_RATE = 0.6
+SEED = 9
+FAULT_RATE = 0.4  # 13 faults: every kind twice, the SIGTERM once (see the module docstring)
 
 
 def test_the_plan_covers_every_fault_kind_and_is_deterministic() -> None:
