@@ -8,10 +8,9 @@ processes, and checks what must show: every run folder complete, no row lost, no
 each fault's documented outcome, and the worker resumed after the SIGTERM. It takes about
 1.5-2 minutes of wall time (real-time boards, 0.1 s per control period).
 
-Known race (docs/hardware/platform.md, the soak): a SIGTERM that lands in the few
-milliseconds between the platform counting a control period and the loop writing its
-trajectory row loses that row; the 1000-task soak met it once in 42 SIGTERMs. The plan here
-sends one SIGTERM, so this test can fail that way about once in 40 runs, until it is fixed.
+A SIGTERM used to lose a row when it landed between a control period's apply and the
+recording of its row (the 1000-task soak met it once in 42 SIGTERMs); the episode loop now
+defers a stop signal to the end of the period (``mantagrid.interrupts.deferred``).
 """
 
 from __future__ import annotations
