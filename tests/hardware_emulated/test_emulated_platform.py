@@ -278,6 +278,26 @@ def test_a_board_that_disappears_stops_the_others(rig: Rig) -> None:
             platform.reset(scene)
 
 
+@pytest.mark.parametrize("board_id", ["A3", "A4"])  # a pty board and a TCP board
+def test_a_board_replugged_between_tasks_is_reconnected_by_the_next_reset(
+    tmp_path: Path, emulator: Path, board_id: str
+) -> None:
+    """The cable pulled and plugged back while nothing was sent: the host's end of the
+    port still looks open, and the next reset must reconnect and home the board."""
+    with make_rig(tmp_path, emulator, stable_ports=True) as rig:
+        scene = rig.place()
+        with closing(rig.platform()) as platform:
+            platform.reset(scene)
+            platform.apply(platform.level())
+            conn = platform.bus.connections[board_id] if platform.bus else None
+            assert conn is not None
+            rig.replug(board_id)
+            assert conn.connected  # nobody has told the host
+            platform.reset(scene)  # used to raise BoardDisconnectedError once
+            platform.apply(platform.level())
+            assert conn.connected
+
+
 def test_a_stalled_actuator_stops_all_and_can_be_cleared(tmp_path: Path, emulator: Path) -> None:
     # A8's upward steps are lost above 0.28 m (platform height +0.08 m)
     with make_rig(tmp_path, emulator, stall={"A8": 0.28}) as rig:

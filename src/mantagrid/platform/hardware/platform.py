@@ -363,7 +363,15 @@ class HardwarePlatform(Platform):
             conn.open()
         self._home(down)
         for conn in bus.connections.values():
-            identity = conn.identify()
+            try:
+                identity = conn.identify()
+            except BoardDisconnectedError:
+                # unplugged and plugged back while nothing was sent: the host's end still
+                # looked open; reconnect once (an Uno resets on open) and home it again
+                log.warning("board %s on %s was lost: reconnecting", conn.board_id, conn.port)
+                conn.reconnect()
+                self._home([conn])
+                identity = conn.identify()
             if identity.board_id != conn.board_id:
                 raise BoardError(
                     f"the board on {conn.port} now says it is {identity.board_id!r}, "
