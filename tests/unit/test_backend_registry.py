@@ -12,6 +12,7 @@ import pytest
 
 from mantagrid.errors import ConfigError
 from mantagrid.layout import Layout
+from mantagrid.platform import registry
 from mantagrid.platform.mock import MockPlatform
 from mantagrid.platform.registry import backend_names, canonical_name, create_platform
 
@@ -45,6 +46,9 @@ def plugin_on_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[
         "number = toyplug:not_a_factory\n"
     )
     monkeypatch.syspath_prepend(str(tmp_path))
+    # the registry caches a plug-in's factory once loaded: forget it afterwards, so that
+    # later tests (the bad-input table lists the backends) see only the real ones
+    monkeypatch.setattr(registry, "_BACKENDS", dict(registry._BACKENDS))
     yield tmp_path
     sys.modules.pop("toyplug", None)
 
