@@ -18,6 +18,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import threading
 import time
 from collections import defaultdict
@@ -276,6 +277,44 @@ def test_a_board_that_disappears_stops_the_others(rig: Rig) -> None:
         assert "board_disconnected" in logged and "safe_stop" in logged
         with pytest.raises(BoardDisconnectedError):  # still gone: reset cannot reconnect it
             platform.reset(scene)
+
+
+def test_sigterm_mid_reach_stops_every_board_and_records_every_period(
+    rig: Rig, tmp_path: Path
+) -> None:
+    """SIGTERM as a scheduler sends it, inside a reach on the hardware backend: the period
+    in progress is finished and recorded, the folder is marked, every board gets STOP."""
+    from mantagrid.interrupts import Interrupted, stop_on_signals
+    from mantagrid.recording import RunFolder, RunRecorder, read_metadata, read_trajectory
+
+    sent_at: dict[str, int] = {}
+    periods = [0]
+
+    def on_step(obs: Observation) -> None:
+        periods[0] += 1
+        if periods[0] == 5:
+            sent_at.update({b: len(rig.wire.written[rig.url(b)]) for b in BOARD_IDS})
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    folder_path = tmp_path / "run"
+    rig.place()
+    with (
+        pytest.raises(Interrupted),
+        stop_on_signals(),
+        closing(rig.platform()) as platform,
+        RunFolder(folder_path) as folder,
+    ):
+        run_reach(
+            platform,
+            ReachTask(SPHERE, M0, TARGET_IN_M1),
+            ReachConfig(mode="timed"),
+            recorders=[RunRecorder(folder), ObservationHook(on_step)],
+        )
+    assert periods[0] == 5  # no period ran after the signal
+    assert read_trajectory(folder_path).num_rows == 5  # the one in progress was recorded
+    assert read_metadata(folder_path)["status"] == "interrupted: SIGTERM"
+    for board_id in BOARD_IDS:  # every actuator brought to a safe stop
+        assert "STOP" in rig.wire.commands(rig.url(board_id), sent_at[board_id])
 
 
 @pytest.mark.parametrize("board_id", ["A3", "A4"])  # a pty board and a TCP board
