@@ -161,14 +161,18 @@ def _nested_too_deeply(path: Path, what: str, error: type[ConfigError]) -> Confi
     )
 
 
-def _number_too_long(exc: ValueError) -> bool:
-    return "integer string conversion" in str(exc)
-
-
-def _max_digits() -> int:
+def _number_too_long(
+    exc: ValueError, path: Path, what: str, fmt: str, error: type[ConfigError]
+) -> ConfigError:
+    """The one-line error for a number of too many digits; ``exc`` again if it is not that."""
     import sys
 
-    return sys.get_int_max_str_digits()
+    if "integer string conversion" not in str(exc):
+        raise exc
+    return error(
+        f"{what} {path} is not valid {fmt}: a number has more than "
+        f"{sys.get_int_max_str_digits()} digits"
+    )
 
 
 def _yaml_loader() -> type[Any]:
@@ -216,11 +220,7 @@ def read_yaml(path: str | Path, what: str, error: type[ConfigError] = ConfigErro
     except RecursionError:
         raise _nested_too_deeply(path, what, error) from None
     except ValueError as exc:
-        if not _number_too_long(exc):
-            raise
-        raise error(
-            f"{what} {path} is not valid YAML: a number has more than {_max_digits()} digits"
-        ) from None
+        raise _number_too_long(exc, path, what, "YAML", error) from None
     return _decoded(data, path, what, error)
 
 
@@ -255,9 +255,5 @@ def read_json(path: str | Path, what: str, error: type[ConfigError] = ConfigErro
     except RecursionError:
         raise _nested_too_deeply(path, what, error) from None
     except ValueError as exc:
-        if not _number_too_long(exc):
-            raise
-        raise error(
-            f"{what} {path} is not valid JSON: a number has more than {_max_digits()} digits"
-        ) from None
+        raise _number_too_long(exc, path, what, "JSON", error) from None
     return _decoded(data, path, what, error)
