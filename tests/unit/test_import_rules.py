@@ -38,6 +38,8 @@ RANKS = {
     "mantagrid.runtime": 8,
     "mantagrid.calibration": 9,
     "mantagrid.experiments": 9,
+    "mantagrid.viewer": 9,
+    "mantagrid.reproduce": 9,
     "mantagrid.commands": 10,
     "mantagrid.cli": 10,
     "mantagrid.testing": 11,
