@@ -69,7 +69,7 @@ class SceneSetup:
 
     def actuator_tops(self, heights: FloatArray) -> FloatArray:
         """(N, 3) positions of the actuator tops for heights relative to the rest height."""
-        xy = self.layout.actuator_positions()
+        xy = self.layout.actuator_positions
         z = self.rest_height_m + np.asarray(heights, dtype=float).reshape(-1)
         return np.column_stack([xy, z])
 
