@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -17,6 +19,7 @@ from mantagrid.commands.common import (
     parse_point,
     print_json,
 )
+from mantagrid.commands.view import HostOption, PortOption, SpeedOption, ViewOption, parse_speed
 
 if TYPE_CHECKING:
     from mantagrid.layout import Layout
@@ -43,6 +46,15 @@ ConfigOption = Annotated[
 ]
 
 
+@dataclass(frozen=True)
+class ViewArgs:
+    """``--view`` and its options."""
+
+    host: str = "127.0.0.1"
+    port: int = 8080
+    speed: str = "1"
+
+
 def _run(
     *,
     grid: str,
@@ -62,6 +74,7 @@ def _run(
     fabric: str | None,
     name: str,
     default_target: bool,
+    view: ViewArgs | None = None,
 ) -> None:
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
@@ -82,8 +95,34 @@ def _run(
         "success": {"threshold_m": threshold_m},
     }
     tuned_reach_config(None, **requested)  # bad input fails before a backend is built
+    pace = parse_speed(view.speed) if view is not None else None
+    if view is not None:
+        from mantagrid.viewer.server import require_viser
+
+        require_viser()
     platform = create_platform(backend, layout, backend_options(config, fabric))
-    with platform:
+    with platform, contextlib.ExitStack() as stack:
+        recorders: list[Any] = []
+        if view is not None:
+            from mantagrid.commands.view import live_viewer
+            from mantagrid.planning.routes import ManhattanRouter
+
+            route = ManhattanRouter().route(
+                layout, layout.module_of(*start_xy), layout.module_of(*target_xy)
+            )
+            recorders.append(
+                stack.enter_context(
+                    live_viewer(
+                        platform,
+                        [spec],
+                        host=view.host,
+                        port=view.port,
+                        targets={spec.name: target_xy},
+                        routes={spec.name: tuple(route)},
+                        speed=pace,
+                    )
+                )
+            )
         reach_config = tuned_reach_config(platform_sheet(platform), **requested)
         options = ReachJobOptions(
             task=ReachTask(spec, start_xy, target_xy),
@@ -93,6 +132,7 @@ def _run(
             name=f"{name}-{spec.name}",
             video=video,
             show_progress=not as_json,
+            recorders=recorders,
         )
         render = getattr(platform, "render", None) if video else None
         result, run_dir = run_reach_job(platform, options, render=render)
@@ -188,6 +228,10 @@ def register(app: typer.Typer) -> None:
         backend: BackendOption = "fabric",
         config: ConfigOption = None,
         fabric: FabricOption = None,
+        view: ViewOption = False,
+        host: HostOption = "127.0.0.1",
+        port: PortOption = 8080,
+        speed: SpeedOption = "1",
     ) -> None:
         """Move one object to a target point: route, pass hop by hop, position control."""
         _run(
@@ -208,6 +252,7 @@ def register(app: typer.Typer) -> None:
             fabric=fabric,
             name="reach",
             default_target=False,
+            view=ViewArgs(host, port, speed) if view else None,
         )
 
     @app.command()
@@ -220,6 +265,10 @@ def register(app: typer.Typer) -> None:
         video: VideoOption = False,
         as_json: JsonOption = False,
         fabric: FabricOption = None,
+        view: ViewOption = False,
+        host: HostOption = "127.0.0.1",
+        port: PortOption = 8080,
+        speed: SpeedOption = "1",
     ) -> None:
         """The main job: a simulated reach task from M0's centre to a point in M3 (2x2).
 
@@ -244,4 +293,5 @@ def register(app: typer.Typer) -> None:
             fabric=fabric,
             name="demo",
             default_target=True,
+            view=ViewArgs(host, port, speed) if view else None,
         )

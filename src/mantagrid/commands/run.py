@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -16,6 +17,7 @@ from mantagrid.commands.common import (
     backend_options,
     print_json,
 )
+from mantagrid.commands.view import HostOption, PortOption, SpeedOption, ViewOption, parse_speed
 
 
 def register(app: typer.Typer) -> None:
@@ -39,6 +41,10 @@ def register(app: typer.Typer) -> None:
         config: Annotated[Path | None, typer.Option("--config")] = None,
         fabric: FabricOption = None,
         as_json: JsonOption = False,
+        view: ViewOption = False,
+        host: HostOption = "127.0.0.1",
+        port: PortOption = 8080,
+        speed: SpeedOption = "1",
     ) -> None:
         """Plan conflict-free module paths and run every object's controllers in parallel."""
         from mantagrid.layout import Layout
@@ -55,7 +61,31 @@ def register(app: typer.Typer) -> None:
         Scene(tuple(PlacedObject(t.obj, *t.start) for t in object_tasks)).validate_for(layout)
         SeparationPolicy.parse(policy)  # a bad policy fails before the platform is built
         tuned_reach_config(None, mode=mode, timeout_s=timeout_s)  # fails before a backend
-        with create_platform(backend, layout, backend_options(config, fabric)) as platform:
+        pace = parse_speed(speed)
+        if view:
+            from mantagrid.viewer.server import require_viser
+
+            require_viser()
+        with (
+            create_platform(backend, layout, backend_options(config, fabric)) as platform,
+            contextlib.ExitStack() as stack,
+        ):
+            recorders: list[Any] = []
+            if view:
+                from mantagrid.commands.view import live_viewer
+
+                recorders.append(
+                    stack.enter_context(
+                        live_viewer(
+                            platform,
+                            [t.obj for t in object_tasks],
+                            host=host,
+                            port=port,
+                            targets={t.name: t.target for t in object_tasks if not t.parked},
+                            speed=pace,
+                        )
+                    )
+                )
             options = MultiJobOptions(
                 tasks=object_tasks,
                 config=tuned_reach_config(platform_sheet(platform), mode=mode, timeout_s=timeout_s),
@@ -64,6 +94,7 @@ def register(app: typer.Typer) -> None:
                 runs_dir=runs_dir,
                 name=f"run-{len(object_tasks)}-objects",
                 show_progress=not as_json,
+                recorders=recorders,
             )
             result, run_dir = run_multi_job(platform, options)
         report: list[dict[str, Any]] = [

@@ -12,6 +12,7 @@ from mantagrid.platform.base import Platform
 from mantagrid.plotting import plot_top_view
 from mantagrid.progress import EpisodeProgress, NullProgress
 from mantagrid.recording import RunFolder, RunRecorder, StepSample
+from mantagrid.recording.recorder import Recorder
 from mantagrid.runtime.figures import draw_figures
 from mantagrid.runtime.parallel import MultiResult, ObjectTask, run_parallel
 from mantagrid.runtime.reach import ReachConfig
@@ -26,6 +27,8 @@ class MultiJobOptions:
     runs_dir: Path = Path("runs")
     name: str = "run"
     show_progress: bool = True
+    recorders: Sequence[Recorder] = ()
+    """More recorders of the run (a live viewer)."""
 
 
 def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiResult, Path]:
@@ -60,7 +63,7 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
             options.config,
             policy=options.policy,
             seed=options.seed,
-            recorders=[RunRecorder(w, name_sources=True), progress, sample],
+            recorders=[RunRecorder(w, name_sources=True), progress, sample, *options.recorders],
         )
         stack.close()
         w.trajectory.flush()

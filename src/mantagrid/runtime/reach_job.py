@@ -6,7 +6,7 @@ The caller builds the platform (the simulation for the CLI) and passes it in.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +32,8 @@ class ReachJobOptions:
     video: bool = False
     show_progress: bool = True
     figures: bool = True
+    recorders: Sequence[Recorder] = ()
+    """More recorders of the run (a live viewer)."""
 
 
 def run_reach_job(
@@ -64,7 +66,7 @@ def run_reach_job(
         )
         stack.enter_context(progress)
         sample = StepSample()  # what the figures draw: read back, a large grid's run is slow
-        recorders: list[Recorder] = [RunRecorder(folder), progress, sample]
+        recorders: list[Recorder] = [RunRecorder(folder), progress, sample, *options.recorders]
         if options.video and render is not None:
             from mantagrid.video import FrameRecorder, VideoWriter
 

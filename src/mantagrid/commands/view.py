@@ -1,0 +1,154 @@
+"""``mantagrid view`` (an interactive run in the browser) and the ``--view`` of ``demo``,
+``reach`` and ``run`` (:func:`live_viewer`). Needs the ``view`` extra (viser)."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from collections.abc import Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from mantagrid.commands.common import FabricOption, GridOption, SeedOption, backend_options
+
+if TYPE_CHECKING:
+    from mantagrid.objects import ObjectSpec
+    from mantagrid.platform.base import Platform
+    from mantagrid.viewer.live import LiveViewer
+
+ViewOption = Annotated[
+    bool, typer.Option("--view", help="watch it in the browser (needs mantagrid[view])")
+]
+HostOption = Annotated[
+    str, typer.Option("--host", help="address the viewer listens on (127.0.0.1: this machine)")
+]
+PortOption = Annotated[int, typer.Option("--port", help="the viewer's port (0: any free one)")]
+SpeedOption = Annotated[
+    str, typer.Option("--speed", help="0.25, 0.5, 1, 2, 4 times real time, or max")
+]
+
+
+def parse_speed(text: str) -> float | None:
+    """``--speed``: a factor over real time (0.25 to 4), or ``max`` (as fast as possible)."""
+    import math
+
+    from mantagrid.errors import ConfigError
+
+    if text.strip().lower() in ("max", "fast", "as-fast-as-possible"):
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"--speed: {text!r} is not a number or 'max'") from None
+    if not (math.isfinite(value) and 0.25 <= value <= 4.0):
+        raise ConfigError(f"--speed: {text!r} out of range (0.25 to 4, or max)")
+    return value
+
+
+@contextlib.contextmanager
+def live_viewer(
+    platform: Platform,
+    objects: Sequence[ObjectSpec],
+    *,
+    host: str,
+    port: int,
+    targets: Mapping[str, tuple[float, float]] | None = None,
+    routes: Mapping[str, tuple[int, ...]] | None = None,
+    speed: float | None = 1.0,
+    interactive: bool = False,
+) -> Iterator[LiveViewer]:
+    """A live viewer of ``platform`` on a new server (its address on stderr), closed after."""
+    from mantagrid.viewer.server import require_viser
+
+    require_viser()
+    from mantagrid.viewer.live import LiveViewer
+    from mantagrid.viewer.server import start_server, url_of
+
+    with contextlib.redirect_stdout(sys.stderr):  # viser's banner: keep stdout for --json
+        server = start_server(host, port)
+    try:
+        typer.echo(f"viewer: {url_of(server)}", err=True)
+        viewer = LiveViewer(
+            server,
+            platform,
+            objects,
+            targets=targets,
+            routes=routes,
+            speed=speed,
+            interactive=interactive,
+        )
+        try:
+            yield viewer
+        finally:
+            viewer.close()
+    finally:
+        with contextlib.redirect_stdout(sys.stderr):
+            server.stop()
+
+
+def register(app: typer.Typer) -> None:
+    @app.command()
+    def view(
+        grid: GridOption = "2x2",
+        backend: Annotated[
+            str, typer.Option("--backend", help="fabric (default), surface, mock")
+        ] = "fabric",
+        objects: Annotated[
+            list[str] | None,
+            typer.Option("--object", help="catalogue name or spec; repeat for more (M0, M1, ...)"),
+        ] = None,
+        host: HostOption = "127.0.0.1",
+        port: PortOption = 8080,
+        seconds: Annotated[
+            float | None,
+            typer.Option("--seconds", help="stop after this much simulated time (scripts)"),
+        ] = None,
+        speed: SpeedOption = "1",
+        compensation: Annotated[
+            str, typer.Option("--compensation", help="strategy protecting resting objects")
+        ] = "level",
+        fabric: FabricOption = None,
+        seed: SeedOption = 0,
+    ) -> None:
+        """Watch and drive a platform in the browser: the demo scene (a sphere sent from
+        M0 to the demo's target in M3) by default; click the sheet to send an object."""
+        from mantagrid.commands.reach import demo_target
+        from mantagrid.control.compensation import get_strategy
+        from mantagrid.errors import ConfigError
+        from mantagrid.layout import Layout
+        from mantagrid.objects import resolve_object
+        from mantagrid.platform.base import PlacedObject, Scene
+        from mantagrid.platform.registry import create_platform
+        from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+        from mantagrid.viewer.server import require_viser
+        from mantagrid.viewer.session import ViewSession
+
+        require_viser()
+        layout = Layout.from_grid(grid)
+        specs = [resolve_object(o) for o in (objects or ["sphere"])]
+        if len(specs) > layout.n_modules:
+            raise ConfigError(f"{len(specs)} objects for {layout.n_modules} module(s)")
+        placed = [PlacedObject(s, *layout.module_center(i)) for i, s in enumerate(specs)]
+        Scene(tuple(placed)).validate_for(layout)
+        if seconds is not None and not seconds > 0:
+            raise ConfigError(f"--seconds: {seconds} must be positive")
+        pace = parse_speed(speed)
+        get_strategy(compensation)
+        target = demo_target(layout) if layout.rows >= 2 and layout.cols >= 2 else None
+        with (
+            create_platform(backend, layout, backend_options(None, fabric)) as platform,
+            live_viewer(
+                platform, specs, host=host, port=port, speed=pace, interactive=True
+            ) as viewer,
+        ):
+            config = tuned_reach_config(platform_sheet(platform))
+            session = ViewSession(platform, viewer, config, compensation=compensation, seed=seed)
+            session.start(placed)
+            if target is not None:
+                session.send(specs[0].name, target)
+            last = session.run(seconds)
+            typer.echo(
+                f"viewed {session.elapsed_s + last.time_s:.1f} s simulated "
+                f"({viewer.steps} periods); {viewer.pacer.describe()}"
+            )
