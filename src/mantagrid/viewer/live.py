@@ -76,6 +76,8 @@ class LiveViewer:
         self._paused = False
         self._step_tokens = 0
         self._closed = False
+        self._drawing = threading.Lock()
+        """Held while the scene is drawn, so :meth:`close` never removes it mid-frame."""
         self._events: list[Event] = []
         self.on_compensation: Callable[[str], None] | None = None
         """Called (from the page's thread) when the page picks a strategy, if set."""
@@ -168,10 +170,15 @@ class LiveViewer:
 
     def record_step(self, step: StepRecord) -> None:
         events, self._events = self._events, []
-        self.scene.update(frame_from_step(step, self.sheet, events))
+        with self._drawing:
+            if self._closed:
+                return
+            self.scene.update(frame_from_step(step, self.sheet, events))
         self.steps += 1
         self.pacer.tick(step.observation.time_s)
-        self.controls.show(self.pacer.describe())
+        with self._drawing:
+            if not self._closed:
+                self.controls.show(self.pacer.describe())
         self._gate()
 
     def _gate(self) -> None:
@@ -194,5 +201,6 @@ class LiveViewer:
         with self._state:
             self._closed = True
             self._state.notify_all()
-        self.controls.remove()
-        self.scene.remove()
+        with self._drawing:
+            self.controls.remove()
+            self.scene.remove()

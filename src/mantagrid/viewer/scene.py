@@ -101,6 +101,7 @@ class ViewerScene:
 
     def _build(self) -> None:
         setup = self.setup
+        self._set_camera()
         with self.server.atomic():
             self._build_grid()
             self._build_posts()
@@ -109,6 +110,17 @@ class ViewerScene:
             self.set_targets(setup.targets)
             self.set_routes(setup.routes)
         self.info.content = self._info_text()
+
+    def _set_camera(self) -> None:
+        """A new page looks at the grid from the front (-y) and above, all of it in view."""
+        layout = self.setup.layout
+        size = max(layout.width_m, layout.height_m)
+        z = self.setup.rest_height_m
+        camera = self.server.initial_camera
+        right = 0.2 * size  # the grid left of the page's panel
+        camera.look_at = (right, -0.05 * size, z)
+        camera.position = (right, -0.9 * size, z + 0.85 * size)
+        camera.up = (0.0, 0.0, 1.0)
 
     def _build_grid(self) -> None:
         """Module boundaries (lines just above the rest height) and module numbers."""
@@ -325,8 +337,8 @@ class ViewerScene:
         )
 
     def _timeline_text(self) -> str:
-        shown = self.events[-EVENTS_SHOWN:]
-        lines = [f"**Events** ({len(self.events)}):", ""]
+        shown = self.events[-EVENTS_SHOWN:][::-1]
+        lines = [f"**Events** ({len(self.events)}, the latest first):", ""]
         lines += [f"- {event_mark(e)}" for e in shown]
         return "\n".join(lines)
 

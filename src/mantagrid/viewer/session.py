@@ -58,7 +58,7 @@ class _Watch:
             self.inner.finished(name, result)
             if name in self.inner.results:  # reached, or given up: parked from now on
                 self.session.targets.pop(name, None)
-                self.session.viewer.scene.set_targets(self.session.targets)
+                self.session.show_plan(self.inner)
 
     def between(self, observation: Observation, running: Mapping[str, Any]) -> Any:
         if not running:  # stopped: the loop ends here
