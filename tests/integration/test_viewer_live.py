@@ -172,3 +172,58 @@ def test_adding_an_object_resets_the_platform_with_everything_where_it_is(server
     assert session.elapsed_s == pytest.approx(0.3)
     assert any(e.kind == "added" for e in viewer.scene.events)
     viewer.close()
+
+
+def test_closing_the_viewer_while_the_loop_runs_stops_drawing_safely(server: Any) -> None:
+    layout = Layout.from_grid("2x2")
+    platform = MockPlatform(layout)
+    observation = platform.reset(Scene((PlacedObject(SPHERE, *layout.module_center(0)),)))
+    viewer = LiveViewer(server, platform, [SPHERE], speed=4.0)
+    errors: list[BaseException] = []
+
+    def loop() -> None:
+        try:
+            run_episode(
+                platform,
+                [GeneratorProgram("test", _raise(4, 0.05, 40))],
+                observation,
+                max_steps=50,
+                recorders=[viewer],
+            )
+        except BaseException as err:  # what the thread would die of
+            errors.append(err)
+
+    thread = threading.Thread(target=loop, daemon=True)
+    thread.start()
+    assert _wait_for(lambda: viewer.steps >= 2)
+    viewer.close()
+    thread.join(timeout=30)
+    assert errors == []
+    assert viewer.steps < 40  # it stopped drawing when closed
+    assert server.scene.get_handle_by_name("/mantagrid/sheet") is None
+
+
+def test_the_surface_backend_shows_its_computed_sheet(server: Any) -> None:
+    from mantagrid.platform.surface import SurfacePlatform
+
+    with SurfacePlatform(Layout.from_grid("1x1")) as platform:
+        observation = platform.reset(Scene((PlacedObject(SPHERE, 0.0, 0.0),)))
+        viewer = LiveViewer(server, platform, [SPHERE], speed=None)
+        viewer.show(observation)
+        assert viewer.scene.frame is not None and viewer.scene.frame.sheet is not None
+        assert viewer.scene.frame.sheet.source == "computed"
+        run_episode(
+            platform,
+            [GeneratorProgram("test", _raise(0, 0.1, 5))],
+            observation,
+            max_steps=10,
+            recorders=[viewer],
+        )
+        sheet = viewer.scene.sheet
+        assert sheet is not None
+        corner = np.argmin(np.hypot(sheet.vertices[:, 0] + 0.25, sheet.vertices[:, 1] - 0.25))
+        assert sheet.vertices[corner, 2] == pytest.approx(
+            platform.surface_height(-0.25, 0.25), abs=1e-5
+        )
+        assert sheet.vertices[corner, 2] > platform.limits.rest_height_m + 0.02
+        viewer.close()
