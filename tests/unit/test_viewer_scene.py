@@ -141,3 +141,19 @@ def test_targets_change_and_a_rebuild_draws_the_new_objects(server: Any) -> None
     scene.rebuild(more)
     assert "apple" in scene.objects and len(scene.posts) == 9
     assert server.scene.get_handle_by_name("/mantagrid/objects/apple/shape") is not None
+
+
+def test_only_the_actuators_that_moved_are_updated(server: Any) -> None:
+    import dataclasses
+
+    scene = ViewerScene(server, _setup())
+    first = _frame(0.0, 0.0)
+    scene.update(first)
+    heights = np.zeros(LAYOUT.n_actuators)
+    heights[0] = 0.08
+    scene.update(dataclasses.replace(first, time_s=0.1, measured=heights, commanded=heights))
+    assert scene.posts[0].height == pytest.approx(0.78)
+    assert scene.posts[0].position[2] == pytest.approx(0.39)
+    assert scene.command_marks[0].position[2] == pytest.approx(0.78)
+    assert scene.posts[1].height == pytest.approx(0.7)
+    assert scene.command_marks[1].position[2] == pytest.approx(0.7)  # back from 0.71

@@ -31,6 +31,8 @@ TRAIL_POINTS = 400
 EVENTS_SHOWN = 12
 """The latest events listed in the page."""
 POST_RADIUS_M = 0.012
+MOVED_M = 1e-5
+"""A post or a command mark is moved on the page when it moved more than this."""
 SHEET_COLOUR = (120, 170, 220)
 POST_COLOUR = (110, 110, 120)
 COMMAND_COLOUR = (240, 140, 30)
@@ -148,7 +150,9 @@ class ViewerScene:
             )
 
     def _build_posts(self) -> None:
-        tops = self.setup.actuator_tops(np.zeros(self.setup.layout.n_actuators))
+        n = self.setup.layout.n_actuators
+        self._shown_heights = (np.full(n, np.nan), np.full(n, np.nan))
+        tops = self.setup.actuator_tops(np.zeros(n))
         for index, (x, y, z) in enumerate(tops):
             self.posts.append(
                 self.server.scene.add_cylinder(
@@ -289,15 +293,23 @@ class ViewerScene:
             self.sheet.vertices = vertices
 
     def _update_actuators(self, frame: ViewerFrame) -> None:
+        """Move the posts and marks that moved (by more than :data:`MOVED_M`): on a large
+        grid most actuators hold still, and every handle update is a message."""
         measured = self.setup.actuator_tops(frame.measured)
         commanded = self.setup.actuator_tops(frame.commanded)
-        for post, mark, top, cmd in zip(
-            self.posts, self.command_marks, measured, commanded, strict=True
-        ):
-            height = max(float(top[2]), 0.001)
-            post.height = height
-            post.position = (float(top[0]), float(top[1]), height / 2)
-            mark.position = (float(cmd[0]), float(cmd[1]), float(cmd[2]))
+        last_m, last_c = self._shown_heights
+        moved_m = ~(np.abs(measured[:, 2] - last_m) <= MOVED_M)  # NaN at first: moved
+        moved_c = ~(np.abs(commanded[:, 2] - last_c) <= MOVED_M)
+        for index in np.flatnonzero(moved_m):
+            x, y, z = (float(v) for v in measured[index])
+            height = max(z, 0.001)
+            self.posts[index].height = height
+            self.posts[index].position = (x, y, height / 2)
+        for index in np.flatnonzero(moved_c):
+            self.command_marks[index].position = np.asarray(commanded[index], dtype=float)
+        shown_m = np.where(moved_m, measured[:, 2], last_m)
+        shown_c = np.where(moved_c, commanded[:, 2], last_c)
+        self._shown_heights = (shown_m, shown_c)
 
     def _update_object(self, name: str, pose: ObjectPose) -> None:
         handle = self.objects.get(name)
