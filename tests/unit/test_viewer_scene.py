@@ -157,3 +157,17 @@ def test_only_the_actuators_that_moved_are_updated(server: Any) -> None:
     assert scene.command_marks[0].position[2] == pytest.approx(0.78)
     assert scene.posts[1].height == pytest.approx(0.7)
     assert scene.command_marks[1].position[2] == pytest.approx(0.7)  # back from 0.71
+
+
+def test_a_replay_can_set_trails_and_events_directly(server: Any) -> None:
+    scene = ViewerScene(server, _setup(), trail_points=10)
+    track = np.column_stack([np.linspace(-0.3, 0.3, 25), np.zeros(25), np.full(25, 0.75)])
+    scene.set_trail("sphere", track)
+    assert len(scene.trails["sphere"]) == 10
+    assert scene.trail_lines["sphere"].visible
+    np.testing.assert_allclose(scene.trail_lines["sphere"].points[-1, 1], track[-1], atol=1e-6)
+    scene.set_trail("sphere", track[:1])
+    assert not scene.trail_lines["sphere"].visible
+    scene.set_events([Event(1.5, "retry", "again"), Event(3.0, "object_lost", "gone")])
+    assert len(scene.events) == 2
+    assert scene.timeline.content.index("object_lost") < scene.timeline.content.index("retry")

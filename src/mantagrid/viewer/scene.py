@@ -25,6 +25,17 @@ import viser
 from mantagrid.events import Event
 from mantagrid.objects import ObjectSpec
 from mantagrid.viewer.frames import FloatArray, ObjectPose, SceneSetup, ViewerFrame
+from mantagrid.viewer.style import (
+    BOUNDARY_COLOUR,
+    COMMAND_COLOUR,
+    OBJECT_COLOURS,
+    POST_COLOUR,
+    ROUTE_COLOUR,
+    SHEET_COLOUR,
+    TARGET_COLOUR,
+    event_mark,
+    object_colour,
+)
 
 TRAIL_POINTS = 400
 """Positions kept per object trail (40 s at the control rate)."""
@@ -33,33 +44,8 @@ EVENTS_SHOWN = 12
 POST_RADIUS_M = 0.012
 MOVED_M = 1e-5
 """A post or a command mark is moved on the page when it moved more than this."""
-SHEET_COLOUR = (120, 170, 220)
-POST_COLOUR = (110, 110, 120)
-COMMAND_COLOUR = (240, 140, 30)
-BOUNDARY_COLOUR = (40, 40, 40)
-TARGET_COLOUR = (220, 30, 60)
-ROUTE_COLOUR = (60, 160, 60)
-OBJECT_COLOURS = (
-    (230, 80, 50),
-    (240, 190, 50),
-    (80, 170, 80),
-    (150, 90, 200),
-    (40, 150, 210),
-    (230, 120, 180),
-    (140, 100, 60),
-)
 _LYING = (math.cos(math.pi / 4), 0.0, math.sin(math.pi / 4), 0.0)
 """A lying cylinder's axis along the body's x (as the MuJoCo builders turn it)."""
-
-
-def object_colour(index: int) -> tuple[int, int, int]:
-    """The colour of the ``index``-th object (the same in its trail)."""
-    return OBJECT_COLOURS[index % len(OBJECT_COLOURS)]
-
-
-def event_mark(event: Event) -> str:
-    """One line of the events panel: time, kind, message."""
-    return f"t={event.time_s:7.2f} s · **{event.kind}** · {event.message}"
 
 
 class ViewerScene:
@@ -261,6 +247,19 @@ class ViewerScene:
             trail.clear()
             self.trail_lines[name].visible = False
 
+    def set_trail(self, name: str, points: FloatArray) -> None:
+        """Show ``points`` (K, 3) as the trail of ``name`` (a replay's track up to now);
+        the last :attr:`trail_points` are kept."""
+        trail = self.trails[name]
+        trail.clear()
+        trail.extend(np.asarray(points, dtype=float).reshape(-1, 3))
+        self._draw_trail(name)
+
+    def set_events(self, events: Sequence[Event]) -> None:
+        """List these events instead of those gathered from the frames (a replay's)."""
+        self.events = list(events)
+        self.timeline.content = self._timeline_text()
+
     # ------------------------------------------------------------------ frames
     def update(self, frame: ViewerFrame) -> None:
         """Move everything to ``frame``: sheet, posts, command marks, objects, trails, events."""
@@ -324,14 +323,20 @@ class ViewerScene:
         if trail and float(np.linalg.norm(trail[-1] - position)) < 1e-4:
             return
         trail.append(position.copy())
-        if len(trail) >= 2:
-            points = np.asarray(trail, dtype=np.float32)
-            line = self.trail_lines[name]
-            line.points = np.stack([points[:-1], points[1:]], axis=1)
-            line.colors = np.broadcast_to(
-                np.asarray(self._colour_of(name), dtype=np.uint8), (len(points) - 1, 2, 3)
-            ).copy()
-            line.visible = True
+        self._draw_trail(name)
+
+    def _draw_trail(self, name: str) -> None:
+        trail = self.trails[name]
+        line = self.trail_lines[name]
+        if len(trail) < 2:
+            line.visible = False
+            return
+        points = np.asarray(trail, dtype=np.float32)
+        line.points = np.stack([points[:-1], points[1:]], axis=1)
+        line.colors = np.broadcast_to(
+            np.asarray(self._colour_of(name), dtype=np.uint8), (len(points) - 1, 2, 3)
+        ).copy()
+        line.visible = True
 
     def _colour_of(self, name: str) -> tuple[int, int, int]:
         names = [s.name for s in self.setup.objects]
