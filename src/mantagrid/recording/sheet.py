@@ -18,6 +18,7 @@ what it costs is measured by ``benchmarks/sheet_recording.py`` (``docs/replay.md
 from __future__ import annotations
 
 import io
+import math
 import os
 import time
 from collections.abc import Callable
@@ -38,8 +39,24 @@ SHEET_DIR = "sheet"
 FACES_FILE = "faces.npy"
 SHEET_PART_PATTERN = "part-*.npz"
 
-DEFAULT_EVERY = 5
-"""Control periods between two recorded meshes by default (2 Hz at 0.1 s periods)."""
+DEFAULT_EVERY = 2
+"""Control periods between two recorded meshes at most (5 Hz at 0.1 s periods)."""
+
+BUDGET_BYTES_PER_S = 32 * 1024
+"""The default rate keeps the mesh under this many bytes per simulated second: every
+:data:`DEFAULT_EVERY` periods up to about 1360 vertices (a 2x2 taut sheet has 121, an 8x8
+one 1225: every 5 periods there), sparser on larger sheets."""
+
+BYTES_PER_VERTEX = 12
+"""Three float32 coordinates."""
+
+
+def default_every(n_vertices: int, control_period_s: float) -> int:
+    """Periods between two recorded meshes for a sheet of ``n_vertices``: the densest rate
+    up to :data:`DEFAULT_EVERY` that stays within :data:`BUDGET_BYTES_PER_S`."""
+    per_period = n_vertices * BYTES_PER_VERTEX / control_period_s
+    return max(DEFAULT_EVERY, math.ceil(per_period / BUDGET_BYTES_PER_S))
+
 
 VertexSource = Callable[[], ArrayLike]
 

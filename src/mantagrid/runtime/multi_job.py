@@ -12,9 +12,11 @@ from mantagrid.platform.base import Platform
 from mantagrid.plotting import plot_top_view
 from mantagrid.progress import EpisodeProgress, NullProgress
 from mantagrid.recording import RunFolder, RunRecorder, StepSample
+from mantagrid.recording.recorder import Recorder
 from mantagrid.runtime.figures import draw_figures
 from mantagrid.runtime.parallel import MultiResult, ObjectTask, run_parallel
 from mantagrid.runtime.reach import ReachConfig
+from mantagrid.runtime.sheet_recording import AUTO, sheet_recorder
 
 
 @dataclass(frozen=True)
@@ -26,6 +28,8 @@ class MultiJobOptions:
     runs_dir: Path = Path("runs")
     name: str = "run"
     show_progress: bool = True
+    sheet_every: int = AUTO
+    """Record the fabric's mesh every N periods (``AUTO``: the default rate; 0: off)."""
 
 
 def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiResult, Path]:
@@ -54,13 +58,17 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
         )
         stack.enter_context(progress)
         sample = StepSample()  # what the figure draws: read back, a large grid's run is slow
+        recorders: list[Recorder] = [RunRecorder(w, name_sources=True), progress, sample]
+        sheet = sheet_recorder(platform, w, options.sheet_every)
+        if sheet is not None:
+            recorders.append(stack.enter_context(sheet))
         result = run_parallel(
             platform,
             options.tasks,
             options.config,
             policy=options.policy,
             seed=options.seed,
-            recorders=[RunRecorder(w, name_sources=True), progress, sample],
+            recorders=recorders,
         )
         stack.close()
         w.trajectory.flush()

@@ -20,6 +20,7 @@ from mantagrid.recording import RunFolder, RunRecorder, StepSample
 from mantagrid.recording.recorder import Recorder
 from mantagrid.runtime.figures import draw_figures
 from mantagrid.runtime.reach import ReachConfig, ReachResult, ReachTask, run_reach
+from mantagrid.runtime.sheet_recording import AUTO, sheet_recorder
 
 
 @dataclass(frozen=True)
@@ -32,6 +33,8 @@ class ReachJobOptions:
     video: bool = False
     show_progress: bool = True
     figures: bool = True
+    sheet_every: int = AUTO
+    """Record the fabric's mesh every N periods (``AUTO``: the default rate; 0: off)."""
 
 
 def run_reach_job(
@@ -65,6 +68,9 @@ def run_reach_job(
         stack.enter_context(progress)
         sample = StepSample()  # what the figures draw: read back, a large grid's run is slow
         recorders: list[Recorder] = [RunRecorder(folder), progress, sample]
+        sheet = sheet_recorder(platform, folder, options.sheet_every)
+        if sheet is not None:
+            recorders.append(stack.enter_context(sheet))
         if options.video and render is not None:
             from mantagrid.video import FrameRecorder, VideoWriter
 

@@ -6,8 +6,8 @@ trajectory (one :class:`ViewerFrame` per row: time, commanded = ``applied.a{i}``
 ``meas.a{i}``, the object poses and their validity), ``events.jsonl`` (each event on the
 frame whose period ``(t_prev, t]`` contains it; the routes from the ``route`` events),
 ``metadata.json`` (the status) and ``summary.json`` (the outcome), and the sheet: the
-recorded mesh (``sheet/``, :mod:`mantagrid.recording.sheet`), each frame holding the last
-mesh recorded at or before it, or the sheet rebuilt from the measured heights
+recorded mesh (``sheet/``, :mod:`mantagrid.recording.sheet`), linear between the two
+samples around a frame, or the sheet rebuilt from the measured heights
 (:mod:`~mantagrid.viewer.sheet_rebuild`) where none was recorded.
 
 A folder that was interrupted or crashed (status ``interrupted: ...``, ``failed: ...`` or a
@@ -47,8 +47,9 @@ TIME_TOLERANCE_S = 1e-6
 """An event this close after a frame's time still belongs to that frame (float sums)."""
 
 HOLD_FACTOR = 1.5
-"""A recorded mesh is held for at most this many sampling intervals; later frames (a run
-whose sheet parts end before its trajectory) are rebuilt instead."""
+"""Between two recorded meshes a frame's sheet is interpolated linearly; after the last one
+it is held for at most this many sampling intervals, and later frames (a run whose sheet
+parts end before its trajectory) are rebuilt instead."""
 
 
 @dataclass(frozen=True)
@@ -126,19 +127,45 @@ class Replay:
             events=self._frame_events[i],
         )
 
+    def events_before(self, index: int) -> list[Event]:
+        """The events of the frames before frame ``index``, in order."""
+        return [e for placed in self._frame_events[:index] for e in placed]
+
+    def position(self, index: int, name: str) -> FloatArray | None:
+        """Object ``name``'s position in frame ``index``, None where it was not tracked."""
+        track = self._tracks[name]
+        return track.position[index] if track.valid[index] else None
+
     def _sheet_at(self, i: int) -> SheetFrame:
         sheet = self._sheet
         if sheet is not None:
-            t = self.times[i] + TIME_TOLERANCE_S
-            k = int(np.searchsorted(sheet.time_s, t, side="right")) - 1
-            if k >= 0 and self.times[i] - sheet.time_s[k] <= self._hold_limit_s(sheet):
-                return SheetFrame(np.asarray(sheet.vertices[k], dtype=np.float64), "recorded")
+            vertices = _interpolated(sheet, float(self.times[i]), self._hold_limit_s(sheet))
+            if vertices is not None:
+                return SheetFrame(vertices, "recorded")
         return SheetFrame(self._rebuild.vertices(self.measured[i]), "reconstructed")
 
     def _hold_limit_s(self, sheet: RecordedSheet) -> float:
         if sheet.time_s.size < 2:
             return float("inf")
         return HOLD_FACTOR * float(np.median(np.diff(sheet.time_s))) + TIME_TOLERANCE_S
+
+
+def _interpolated(sheet: RecordedSheet, t: float, hold_s: float) -> FloatArray | None:
+    """The recorded mesh at ``t``: linear between the two samples around it, the sample
+    itself at its time, the last one held up to ``hold_s`` after it; None outside."""
+    times = sheet.time_s
+    k = int(np.searchsorted(times, t + TIME_TOLERANCE_S, side="right")) - 1
+    if k < 0:
+        return None
+    before = np.asarray(sheet.vertices[k], dtype=np.float64)
+    if k + 1 < times.size:
+        w = (t - times[k]) / (times[k + 1] - times[k])
+        if w <= TIME_TOLERANCE_S:
+            return before
+        after = np.asarray(sheet.vertices[k + 1], dtype=np.float64)
+        mixed: FloatArray = (1.0 - w) * before + w * after
+        return mixed
+    return before if t - times[k] <= hold_s else None
 
 
 def _track(table: Any, name: str) -> _Track:

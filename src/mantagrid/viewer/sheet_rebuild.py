@@ -28,9 +28,9 @@ from mantagrid.configuration import validate
 from mantagrid.layout import Layout
 from mantagrid.surface.params import SurfaceParams, default_params
 from mantagrid.surface.shape import SurfaceShape
+from mantagrid.viewer.live_frames import grid_faces
 
 FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 POINTS_PER_MODULE = 8
 """Grid cells per module side of the rebuilt sheet."""
@@ -42,15 +42,6 @@ BILINEAR = SurfaceParams(
     margin_m=0.0,
 )
 """The plain bilinear surface through the actuator tops (the mock backend's sheet)."""
-
-
-def grid_faces(ny: int, nx: int) -> IntArray:
-    """(2 (ny-1) (nx-1), 3) triangles of a row-major ``ny`` x ``nx`` vertex grid."""
-    rows, cols = np.meshgrid(np.arange(ny - 1), np.arange(nx - 1), indexing="ij")
-    a = (rows * nx + cols).reshape(-1)
-    b, c, d = a + 1, a + nx, a + nx + 1
-    faces = np.concatenate([np.column_stack([a, b, d]), np.column_stack([a, d, c])])
-    return faces.astype(np.int64)
 
 
 def _axis(lines: FloatArray, per_module: int, margin_m: float) -> FloatArray:
