@@ -6,10 +6,10 @@ Usage::
         [--at 6.0] [--port 8093] [--chromium /usr/bin/chromium]
 
 Without RUN_DIR it runs ``mantagrid demo`` first (into a temporary runs folder). It starts
-``mantagrid replay RUN_DIR --at T`` as a child process, opens the page in headless Chromium
+``mantagrid replay RUN_DIR`` as a child process, opens the page in headless Chromium
 (Playwright, with the system's Chromium and software WebGL), waits for the 3D canvas and the
-page's controls, presses Play for a moment at 4x (so the timeline is seen moving), seeks
-back, waits for the scene, and saves the screenshot. Needs ``pip install playwright`` and
+page's controls, presses Play for a moment and Pause, types the time ``--at`` into the
+timeline, waits for the scene, and saves the screenshot. Needs ``pip install playwright`` and
 the ``view`` extra. Prints what it did and the PNG's size.
 """
 
@@ -60,7 +60,7 @@ def wait_for_server(url: str, proc: subprocess.Popen[str], timeout_s: float = 60
     sys.exit(f"no page at {url} after {timeout_s:.0f} s")
 
 
-def screenshot(url: str, out: Path, chromium: str) -> None:
+def screenshot(url: str, out: Path, chromium: str, at_s: float) -> None:
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -79,7 +79,11 @@ def screenshot(url: str, out: Path, chromium: str) -> None:
             page.wait_for_timeout(1500)
             page.get_by_role("button", name="Pause").first.click()
             print("pressed Play, then Pause")
-        page.wait_for_timeout(1500)
+        box = page.locator("input.mantine-NumberInput-input").first  # the slider's own box
+        box.fill(f"{at_s:g}")
+        box.press("Enter")
+        print(f"typed {at_s:g} s into the timeline")
+        page.wait_for_timeout(2500)
         out.parent.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(out))
         browser.close()
@@ -98,7 +102,7 @@ def main() -> None:
         print(f"run folder: {run_dir}")
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         proc = subprocess.Popen(
-            _cli("replay", str(run_dir), "--port", str(args.port), "--at", str(args.at)),
+            _cli("replay", str(run_dir), "--port", str(args.port)),
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
@@ -107,7 +111,7 @@ def main() -> None:
         try:
             url = f"http://127.0.0.1:{args.port}"
             wait_for_server(url, proc)
-            screenshot(url, args.out, args.chromium)
+            screenshot(url, args.out, args.chromium, args.at)
         finally:
             proc.terminate()
             output, _ = proc.communicate(timeout=30)

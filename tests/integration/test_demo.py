@@ -21,6 +21,7 @@ from mantagrid.recording import (
     read_metadata,
     read_trajectory,
 )
+from mantagrid.recording.sheet import read_sheet
 from mantagrid.runtime.reach import ReachConfig, ReachTask
 from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
 
@@ -68,6 +69,11 @@ def test_cli_demo_reaches_the_target_in_m3(tmp_path: Path) -> None:
     assert kinds.count("pass_end") == 2 and "reached" in kinds
     lines = (run_dir / "events.jsonl").read_text().splitlines()
     assert len(lines) == len(set(lines))  # each event once
+    # the fabric's mesh is recorded by default: every 2 periods and the last (121 vertices)
+    sheet = read_sheet(run_dir)
+    assert sheet is not None and sheet.vertices.shape[1:] == (121, 3)
+    times = table.column("time_s").to_numpy()
+    np.testing.assert_allclose(sheet.time_s, np.unique(np.append(times[::2], times[-1])))
 
 
 def test_reach_job_on_the_mock_writes_a_complete_run_folder(tmp_path: Path) -> None:

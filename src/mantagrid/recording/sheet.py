@@ -7,7 +7,8 @@
 
 :class:`SheetRecorder` is a :class:`~mantagrid.recording.recorder.Recorder`: it takes the
 vertex positions from a callable (the fabric's ``fabric_vertices``; this layer never sees
-the platform) every ``every`` control periods, the first period included, and writes them
+the platform) every ``every`` control periods, the first period included (and the last one
+at close), and writes them
 as numbered parts like the trajectory (:mod:`~mantagrid.recording.trajectory`): a part
 whenever ``flush_interval_s`` has passed on its clock, and at close, each under a temporary
 name and renamed, so every part on disk is complete and a crash loses at most the last
@@ -100,6 +101,8 @@ class SheetRecorder:
         self._n_parts = 0
         self._n_samples = 0
         self._closed = False
+        self._unsampled: float | None = None
+        """The time of the latest step when it was not sampled (see :meth:`close`)."""
         self.last_write_s = 0.0
         """Seconds the last part took to write (the benchmark reads it)."""
         try:
@@ -122,13 +125,18 @@ class SheetRecorder:
         index = self._steps
         self._steps += 1
         if index % self.every:
+            self._unsampled = float(step.observation.time_s)
             return
+        self._unsampled = None
+        self._sample(float(step.observation.time_s))
+
+    def _sample(self, time_s: float) -> None:
         vertices = np.asarray(self._source(), dtype=np.float32)
         if vertices.ndim != 2 or vertices.shape[1] != 3:
             raise RunFolderError(f"sheet vertices must be (V, 3), got shape {vertices.shape}")
         if self._n_samples == 0:
             self._write_faces(vertices.shape[0])
-        self._times.append(float(step.observation.time_s))
+        self._times.append(time_s)
         self._frames.append(vertices)
         self._n_samples += 1
         if self._clock() - self._last_flush >= self.flush_interval_s:
@@ -163,9 +171,15 @@ class SheetRecorder:
         self._frames = []
 
     def close(self) -> None:
-        """Write what is buffered; further steps raise."""
-        if not self._closed:
-            self._closed = True
+        """Take the last step's mesh if it fell between two samples (the platform has not
+        moved since), write what is buffered; further steps raise."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            if self._unsampled is not None:
+                self._sample(self._unsampled)
+        finally:
             self.flush()
 
     def __enter__(self) -> SheetRecorder:

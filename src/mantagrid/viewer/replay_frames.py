@@ -139,15 +139,17 @@ class Replay:
     def _sheet_at(self, i: int) -> SheetFrame:
         sheet = self._sheet
         if sheet is not None:
-            vertices = _interpolated(sheet, float(self.times[i]), self._hold_limit_s(sheet))
+            vertices = _interpolated(sheet, float(self.times[i]), hold_limit_s(sheet))
             if vertices is not None:
                 return SheetFrame(vertices, "recorded")
         return SheetFrame(self._rebuild.vertices(self.measured[i]), "reconstructed")
 
-    def _hold_limit_s(self, sheet: RecordedSheet) -> float:
-        if sheet.time_s.size < 2:
-            return float("inf")
-        return HOLD_FACTOR * float(np.median(np.diff(sheet.time_s))) + TIME_TOLERANCE_S
+
+def hold_limit_s(sheet: RecordedSheet) -> float:
+    """How long after its last sample a recorded mesh is held (see :data:`HOLD_FACTOR`)."""
+    if sheet.time_s.size < 2:
+        return float("inf")
+    return HOLD_FACTOR * float(np.median(np.diff(sheet.time_s))) + TIME_TOLERANCE_S
 
 
 def _interpolated(sheet: RecordedSheet, t: float, hold_s: float) -> FloatArray | None:
@@ -233,7 +235,7 @@ def load_replay(run_dir: str | os.PathLike[str]) -> Replay:
         rebuild = SheetRebuild(setup.layout, setup.rest_height_m, params)
         notes.append(f"no mesh recorded: the sheet is rebuilt from the measured heights ({how})")
     setup = _with_faces(setup, rebuild.faces)
-    if sheet is not None and len(sheet.time_s) and sheet.time_s[-1] < _last_time(table) - 1e-6:
+    if sheet is not None and sheet.time_s[-1] + hold_limit_s(sheet) < _last_time(table):
         notes.append(
             f"the recorded mesh ends at t = {sheet.time_s[-1]:.1f} s; after it the sheet is "
             f"rebuilt from the measured heights ({how})"

@@ -114,7 +114,7 @@ def set_camera(server: viser.ViserServer, setup: SceneSetup) -> None:
     size = max(layout.width_m, layout.height_m) + 0.2
     rest = setup.rest_height_m
     server.initial_camera.look_at = (0.0, 0.0, rest)
-    server.initial_camera.position = (0.0, -1.3 * size, rest + 1.2 * size)
+    server.initial_camera.position = (0.0, -1.05 * size, rest + 0.95 * size)
     server.initial_camera.up = (0.0, 0.0, 1.0)
 
 
