@@ -289,6 +289,27 @@ def test_the_cli_prints_one_line_and_exits_2_on_a_bad_folder(tmp_path: Path) -> 
     assert "not a run folder" in lines[0]
 
 
+def test_without_viser_replay_names_the_extra(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import importlib.util
+
+    from typer.testing import CliRunner
+
+    from mantagrid.cli import app
+    from mantagrid.errors import MissingExtraError
+
+    real = importlib.util.find_spec
+
+    def no_viser(name: str, *args: Any, **kwargs: Any) -> Any:
+        return None if name == "viser" else real(name, *args, **kwargs)
+
+    monkeypatch.setattr(importlib.util, "find_spec", no_viser)
+    result = CliRunner().invoke(app, ["replay", str(write_run(tmp_path / "run"))])
+    assert isinstance(result.exception, MissingExtraError)
+    assert "pip install 'mantagrid[view]'" in str(result.exception)
+
+
 # ---------------------------------------------------------------------- the sheet
 def test_the_recorded_sheet_reads_back_and_is_interpolated_between_samples(
     tmp_path: Path,

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from mantagrid.commands.view import HostOption, PortOption
+
 RunDirArgument = Annotated[
     Path, typer.Argument(help="a run folder written by demo, reach, run or an experiment")
 ]
@@ -16,10 +18,8 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def replay(
         run_dir: RunDirArgument,
-        host: Annotated[
-            str, typer.Option("--host", help="address to serve on (127.0.0.1: this machine only)")
-        ] = "127.0.0.1",
-        port: Annotated[int, typer.Option("--port", help="port to serve on")] = 8080,
+        host: HostOption = "127.0.0.1",
+        port: PortOption = 8080,
         at_s: Annotated[float, typer.Option("--at", help="open at this time (s)")] = 0.0,
     ) -> None:
         """Replay a run folder in the browser: scrub its timeline, play it, see its events.
@@ -27,8 +27,9 @@ def register(app: typer.Typer) -> None:
         Shows the sheet (the recorded mesh, or rebuilt from the actuator heights), the
         actuators, the objects, targets, routes and the run's outcome. Needs the view extra.
         """
-        from mantagrid.viewer.replay import require_viser, serve_replay
+        from mantagrid.viewer.replay import serve_replay
         from mantagrid.viewer.replay_frames import load_replay
+        from mantagrid.viewer.server import require_viser
 
         loaded = load_replay(run_dir)  # a bad folder is one line even without viser
         require_viser()

@@ -28,6 +28,8 @@ class MultiJobOptions:
     runs_dir: Path = Path("runs")
     name: str = "run"
     show_progress: bool = True
+    recorders: Sequence[Recorder] = ()
+    """More recorders of the run (a live viewer)."""
     sheet_every: int = AUTO
     """Record the fabric's mesh every N periods (``AUTO``: the default rate; 0: off)."""
 
@@ -68,7 +70,7 @@ def run_multi_job(platform: Platform, options: MultiJobOptions) -> tuple[MultiRe
             options.config,
             policy=options.policy,
             seed=options.seed,
-            recorders=recorders,
+            recorders=[*recorders, *options.recorders],
         )
         stack.close()
         w.trajectory.flush()

@@ -6,7 +6,7 @@ The caller builds the platform (the simulation for the CLI) and passes it in.
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,6 +33,8 @@ class ReachJobOptions:
     video: bool = False
     show_progress: bool = True
     figures: bool = True
+    recorders: Sequence[Recorder] = ()
+    """More recorders of the run (a live viewer)."""
     sheet_every: int = AUTO
     """Record the fabric's mesh every N periods (``AUTO``: the default rate; 0: off)."""
 
@@ -67,7 +69,7 @@ def run_reach_job(
         )
         stack.enter_context(progress)
         sample = StepSample()  # what the figures draw: read back, a large grid's run is slow
-        recorders: list[Recorder] = [RunRecorder(folder), progress, sample]
+        recorders: list[Recorder] = [RunRecorder(folder), progress, sample, *options.recorders]
         sheet = sheet_recorder(platform, folder, options.sheet_every)
         if sheet is not None:
             recorders.append(stack.enter_context(sheet))
