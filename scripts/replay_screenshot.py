@@ -79,11 +79,14 @@ def screenshot(url: str, out: Path, chromium: str, at_s: float) -> None:
             page.wait_for_timeout(1500)
             page.get_by_role("button", name="Pause").first.click()
             print("pressed Play, then Pause")
+            page.wait_for_timeout(1500)  # the last updates of the playing timeline arrive
         box = page.locator("input.mantine-NumberInput-input").first  # the slider's own box
         box.fill(f"{at_s:g}")
         box.press("Enter")
-        print(f"typed {at_s:g} s into the timeline")
+        box.press("Tab")  # the box sends its value when it loses the focus
         page.wait_for_timeout(2500)
+        shown = page.get_by_text("object(s)").first.inner_text().split("\n")[-1]
+        print(f"typed {at_s:g} s into the timeline; the page says: {shown}")
         out.parent.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(out))
         browser.close()
