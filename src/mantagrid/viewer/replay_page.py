@@ -20,7 +20,6 @@ import numpy as np
 import viser
 
 from mantagrid.events import Event
-from mantagrid.viewer.frames import SceneSetup
 from mantagrid.viewer.replay_frames import Replay
 from mantagrid.viewer.scene import ViewerScene
 
@@ -108,16 +107,6 @@ def _marks(events: list[Event], t0: float, t1: float) -> tuple[float | tuple[flo
     return ((round(t0, 3), f"{t0:.1f} s"), *dots, (round(t1, 3), f"{t1:.1f} s"))
 
 
-def set_camera(server: viser.ViserServer, setup: SceneSetup) -> None:
-    """Look at the platform from the front (-y), above it, the whole sheet in view."""
-    layout = setup.layout
-    size = max(layout.width_m, layout.height_m) + 0.2
-    rest = setup.rest_height_m
-    server.initial_camera.look_at = (0.0, 0.0, rest)
-    server.initial_camera.position = (0.0, -1.05 * size, rest + 0.95 * size)
-    server.initial_camera.up = (0.0, 0.0, 1.0)
-
-
 def _shown_events(replay: Replay) -> list[Event]:
     return [e for e in replay.events if e.kind not in HIDDEN_KINDS and np.isfinite(e.time_s)]
 
@@ -129,7 +118,6 @@ class ReplayPage:
         self.server = server
         self.replay = replay
         self.scene = ReplayScene(server, replay.setup)
-        set_camera(server, replay.setup)
         self.index: int | None = None
         self.playing = False
         self._lock = threading.RLock()
