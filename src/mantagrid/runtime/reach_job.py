@@ -20,6 +20,7 @@ from mantagrid.recording import RunFolder, RunRecorder, StepSample
 from mantagrid.recording.recorder import Recorder
 from mantagrid.runtime.figures import draw_figures
 from mantagrid.runtime.reach import ReachConfig, ReachResult, ReachTask, run_reach
+from mantagrid.runtime.sheet_recording import AUTO, sheet_recorder
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,8 @@ class ReachJobOptions:
     figures: bool = True
     recorders: Sequence[Recorder] = ()
     """More recorders of the run (a live viewer)."""
+    sheet_every: int = AUTO
+    """Record the fabric's mesh every N periods (``AUTO``: the default rate; 0: off)."""
 
 
 def run_reach_job(
@@ -67,6 +70,9 @@ def run_reach_job(
         stack.enter_context(progress)
         sample = StepSample()  # what the figures draw: read back, a large grid's run is slow
         recorders: list[Recorder] = [RunRecorder(folder), progress, sample, *options.recorders]
+        sheet = sheet_recorder(platform, folder, options.sheet_every)
+        if sheet is not None:
+            recorders.append(stack.enter_context(sheet))
         if options.video and render is not None:
             from mantagrid.video import FrameRecorder, VideoWriter
 
