@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -19,7 +18,14 @@ from mantagrid.commands.common import (
     parse_point,
     print_json,
 )
-from mantagrid.commands.view import HostOption, PortOption, SpeedOption, ViewOption, parse_speed
+from mantagrid.commands.view import (
+    HostOption,
+    PortOption,
+    SpeedOption,
+    ViewArgs,
+    ViewOption,
+    enter_viewer,
+)
 
 if TYPE_CHECKING:
     from mantagrid.layout import Layout
@@ -44,15 +50,6 @@ ConfigOption = Annotated[
         help="backend config file: the hardware YAML, surface parameters, or a fabric config",
     ),
 ]
-
-
-@dataclass(frozen=True)
-class ViewArgs:
-    """``--view`` and its options."""
-
-    host: str = "127.0.0.1"
-    port: int = 8080
-    speed: str = "1"
 
 
 def _run(
@@ -95,34 +92,19 @@ def _run(
         "success": {"threshold_m": threshold_m},
     }
     tuned_reach_config(None, **requested)  # bad input fails before a backend is built
-    pace = parse_speed(view.speed) if view is not None else None
-    if view is not None:
-        from mantagrid.viewer.server import require_viser
-
-        require_viser()
     platform = create_platform(backend, layout, backend_options(config, fabric))
     with platform, contextlib.ExitStack() as stack:
-        recorders: list[Any] = []
+        routes: dict[str, tuple[int, ...]] = {}
         if view is not None:
-            from mantagrid.commands.view import live_viewer
             from mantagrid.planning.routes import ManhattanRouter
 
             route = ManhattanRouter().route(
                 layout, layout.module_of(*start_xy), layout.module_of(*target_xy)
             )
-            recorders.append(
-                stack.enter_context(
-                    live_viewer(
-                        platform,
-                        [spec],
-                        host=view.host,
-                        port=view.port,
-                        targets={spec.name: target_xy},
-                        routes={spec.name: tuple(route)},
-                        speed=pace,
-                    )
-                )
-            )
+            routes[spec.name] = tuple(route)
+        recorders = enter_viewer(
+            stack, view, platform, [spec], targets={spec.name: target_xy}, routes=routes
+        )
         reach_config = tuned_reach_config(platform_sheet(platform), **requested)
         options = ReachJobOptions(
             task=ReachTask(spec, start_xy, target_xy),
@@ -252,7 +234,7 @@ def register(app: typer.Typer) -> None:
             fabric=fabric,
             name="reach",
             default_target=False,
-            view=ViewArgs(host, port, speed) if view else None,
+            view=ViewArgs.from_options(view, host, port, speed),
         )
 
     @app.command()
@@ -293,5 +275,5 @@ def register(app: typer.Typer) -> None:
             fabric=fabric,
             name="demo",
             default_target=True,
-            view=ViewArgs(host, port, speed) if view else None,
+            view=ViewArgs.from_options(view, host, port, speed),
         )

@@ -17,7 +17,14 @@ from mantagrid.commands.common import (
     backend_options,
     print_json,
 )
-from mantagrid.commands.view import HostOption, PortOption, SpeedOption, ViewOption, parse_speed
+from mantagrid.commands.view import (
+    HostOption,
+    PortOption,
+    SpeedOption,
+    ViewArgs,
+    ViewOption,
+    enter_viewer,
+)
 
 
 def register(app: typer.Typer) -> None:
@@ -61,31 +68,14 @@ def register(app: typer.Typer) -> None:
         Scene(tuple(PlacedObject(t.obj, *t.start) for t in object_tasks)).validate_for(layout)
         SeparationPolicy.parse(policy)  # a bad policy fails before the platform is built
         tuned_reach_config(None, mode=mode, timeout_s=timeout_s)  # fails before a backend
-        pace = parse_speed(speed)
-        if view:
-            from mantagrid.viewer.server import require_viser
-
-            require_viser()
+        viewing = ViewArgs.from_options(view, host, port, speed)
         with (
             create_platform(backend, layout, backend_options(config, fabric)) as platform,
             contextlib.ExitStack() as stack,
         ):
-            recorders: list[Any] = []
-            if view:
-                from mantagrid.commands.view import live_viewer
-
-                recorders.append(
-                    stack.enter_context(
-                        live_viewer(
-                            platform,
-                            [t.obj for t in object_tasks],
-                            host=host,
-                            port=port,
-                            targets={t.name: t.target for t in object_tasks if not t.parked},
-                            speed=pace,
-                        )
-                    )
-                )
+            targets = {t.name: t.target for t in object_tasks if not t.parked}
+            specs = [t.obj for t in object_tasks]
+            recorders = enter_viewer(stack, viewing, platform, specs, targets=targets)
             options = MultiJobOptions(
                 tasks=object_tasks,
                 config=tuned_reach_config(platform_sheet(platform), mode=mode, timeout_s=timeout_s),

@@ -6,7 +6,8 @@ from __future__ import annotations
 import contextlib
 import sys
 from collections.abc import Iterator, Mapping, Sequence
-from typing import TYPE_CHECKING, Annotated
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -44,6 +45,52 @@ def parse_speed(text: str) -> float | None:
     if not (math.isfinite(value) and 0.25 <= value <= 4.0):
         raise ConfigError(f"--speed: {text!r} out of range (0.25 to 4, or max)")
     return value
+
+
+@dataclass(frozen=True)
+class ViewArgs:
+    """``--view`` and its options, checked before any work."""
+
+    host: str = "127.0.0.1"
+    port: int = 8080
+    speed: float | None = 1.0
+
+    @classmethod
+    def from_options(cls, view: bool, host: str, port: int, speed: str) -> ViewArgs | None:
+        """The parsed options; ``None`` without ``--view``. A bad ``--speed`` or a missing
+        ``view`` extra fails here, before a backend is built."""
+        pace = parse_speed(speed)
+        if not view:
+            return None
+        from mantagrid.viewer.server import require_viser
+
+        require_viser()
+        return cls(host, port, pace)
+
+
+def enter_viewer(
+    stack: contextlib.ExitStack,
+    args: ViewArgs | None,
+    platform: Platform,
+    objects: Sequence[ObjectSpec],
+    *,
+    targets: Mapping[str, tuple[float, float]],
+    routes: Mapping[str, tuple[int, ...]] | None = None,
+) -> list[Any]:
+    """The recorders ``--view`` adds to a job (none without it); the viewer closes with
+    ``stack``."""
+    if args is None:
+        return []
+    viewer = live_viewer(
+        platform,
+        objects,
+        host=args.host,
+        port=args.port,
+        targets=targets,
+        routes=routes,
+        speed=args.speed,
+    )
+    return [stack.enter_context(viewer)]
 
 
 @contextlib.contextmanager
