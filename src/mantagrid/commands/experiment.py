@@ -3,9 +3,22 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
+
+from mantagrid.commands.view import (
+    HostOption,
+    PortOption,
+    SpeedOption,
+    ViewArgs,
+    ViewOption,
+    watch_trials,
+)
+
+if TYPE_CHECKING:
+    from mantagrid.experiments.options import ExperimentOptions
+    from mantagrid.experiments.protocol import Experiment
 
 
 def register(app: typer.Typer) -> None:
@@ -47,6 +60,17 @@ def register(app: typer.Typer) -> None:
             int | None, typer.Option("--repeats", help="at most this many seeds per trial")
         ] = None,
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
+        trial: Annotated[
+            str | None,
+            typer.Option("--trial", help="run only this trial (again), e.g. to --view it"),
+        ] = None,
+        list_trials: Annotated[
+            bool, typer.Option("--list-trials", help="print the selected trials' keys")
+        ] = False,
+        view: ViewOption = False,
+        host: HostOption = "127.0.0.1",
+        port: PortOption = 8080,
+        speed: SpeedOption = "1",
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
         from mantagrid.errors import ConfigError
@@ -57,8 +81,10 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"experiments run on the fabric or surface backend, not {backend!r}")
         folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
         check_output_folder(folder, "--out")
-        run_and_print(
-            name,
+        if view and trial is None:
+            raise ConfigError("--view shows one trial: give --trial KEY (--list-trials)")
+        viewing = ViewArgs.from_options(view, host, port, speed)
+        options: dict[str, Any] = dict(
             quick=quick,
             grid=grid,
             out_dir=folder,
@@ -70,6 +96,45 @@ def register(app: typer.Typer) -> None:
             fabric_config=fabric_config,
             repeats=repeats,
         )
+        if list_trials:
+            list_and_print(name, **options)
+        elif trial is not None:
+            run_trial_and_print(name, trial, viewing, **options)
+        else:
+            run_and_print(name, **options)
+
+
+def _experiment_and_options(
+    name: str, options: dict[str, Any]
+) -> tuple[Experiment, ExperimentOptions]:
+    from mantagrid.configuration import validate
+    from mantagrid.experiments import get_experiment
+    from mantagrid.experiments.options import ExperimentOptions
+
+    return get_experiment(name), validate(ExperimentOptions, options, "experiment options")
+
+
+def list_and_print(name: str, **options: Any) -> None:
+    """Print the keys of the trials ``options`` select, one per line."""
+    from mantagrid.experiments.single import trial_keys
+
+    experiment, validated = _experiment_and_options(name, options)
+    for key in trial_keys(experiment, validated):
+        typer.echo(key)
+
+
+def run_trial_and_print(name: str, key: str, viewing: ViewArgs | None, **options: Any) -> None:
+    """Run the one trial ``key`` (shown in the browser with ``viewing``); print its row."""
+    from mantagrid.experiments.runner import row_path
+    from mantagrid.experiments.single import run_single_trial, select_trial
+
+    experiment, validated = _experiment_and_options(name, options)
+    select_trial(experiment, validated, key)  # an unknown key fails before any work
+    with watch_trials(viewing):
+        run_single_trial(experiment, validated, key)
+    path = row_path(validated.out_dir, key)
+    typer.echo(path.read_text())
+    typer.echo(f"wrote {path}", err=True)
 
 
 def run_and_print(name: str, **options: Any) -> None:

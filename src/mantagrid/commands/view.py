@@ -14,6 +14,8 @@ import typer
 from mantagrid.commands.common import FabricOption, GridOption, SeedOption, backend_options
 
 if TYPE_CHECKING:
+    import viser
+
     from mantagrid.objects import ObjectSpec
     from mantagrid.platform.base import Platform
     from mantagrid.viewer.live import LiveViewer
@@ -94,6 +96,24 @@ def enter_viewer(
 
 
 @contextlib.contextmanager
+def viewer_server(host: str, port: int) -> Iterator[viser.ViserServer]:
+    """A viser server on ``host``:``port`` (its address on stderr), stopped after."""
+    from mantagrid.viewer.server import require_viser
+
+    require_viser()
+    from mantagrid.viewer.server import start_server, url_of
+
+    with contextlib.redirect_stdout(sys.stderr):  # viser's banner: keep stdout for --json
+        server = start_server(host, port)
+    try:
+        typer.echo(f"viewer: {url_of(server)}", err=True)
+        yield server
+    finally:
+        with contextlib.redirect_stdout(sys.stderr):
+            server.stop()
+
+
+@contextlib.contextmanager
 def live_viewer(
     platform: Platform,
     objects: Sequence[ObjectSpec],
@@ -105,17 +125,10 @@ def live_viewer(
     speed: float | None = 1.0,
     interactive: bool = False,
 ) -> Iterator[LiveViewer]:
-    """A live viewer of ``platform`` on a new server (its address on stderr), closed after."""
-    from mantagrid.viewer.server import require_viser
-
-    require_viser()
+    """A live viewer of ``platform`` on a new server, closed after."""
     from mantagrid.viewer.live import LiveViewer
-    from mantagrid.viewer.server import start_server, url_of
 
-    with contextlib.redirect_stdout(sys.stderr):  # viser's banner: keep stdout for --json
-        server = start_server(host, port)
-    try:
-        typer.echo(f"viewer: {url_of(server)}", err=True)
+    with viewer_server(host, port) as server:
         viewer = LiveViewer(
             server,
             platform,
@@ -129,9 +142,25 @@ def live_viewer(
             yield viewer
         finally:
             viewer.close()
-    finally:
-        with contextlib.redirect_stdout(sys.stderr):
-            server.stop()
+
+
+@contextlib.contextmanager
+def watch_trials(args: ViewArgs | None) -> Iterator[None]:
+    """Inside the block, every episode is shown in the browser (``--view`` of an experiment's
+    ``--trial``); nothing without ``--view``."""
+    if args is None:
+        yield
+        return
+    from mantagrid.runtime.watch import watching
+    from mantagrid.viewer.trial_watch import TrialViewer
+
+    with viewer_server(args.host, args.port) as server:
+        factory = TrialViewer(server, speed=args.speed)
+        try:
+            with watching(factory):
+                yield
+        finally:
+            factory.close()
 
 
 def register(app: typer.Typer) -> None:

@@ -43,7 +43,9 @@ def _json_default(value: Any) -> Any:
     raise TypeError(f"cannot store {type(value).__name__} in a result row")
 
 
-def _run_one(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, Any]:
+def run_and_store(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, Any]:
+    """Run ``trial`` (its run folders under ``out_dir/runs``) and store its row, replacing
+    any stored one; return the row."""
     row = fn(trial, out_dir / "runs")
     row = {"trial": trial.key, "seed": trial.seed, **row}
     if trial.definition:
@@ -66,12 +68,12 @@ def _init_worker(stop: Any) -> None:
 
 
 def _run_in_worker(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, Any]:
-    """:func:`_run_one` in a worker: not at all once the sweep is stopping (a trial already
+    """:func:`run_and_store` in a worker: not at all once the sweep is stopping (a trial already
     handed to the worker's queue), and interruptible by SIGTERM like the parent."""
     if _worker_stop is not None and _worker_stop.is_set():
         raise ExperimentError(f"trial {trial.key} not started: the sweep was interrupted")
     with stop_on_signals():
-        return _run_one(fn, trial, out_dir)
+        return run_and_store(fn, trial, out_dir)
 
 
 def _stored(out_dir: Path, trial: Trial) -> dict[str, Any] | None:
@@ -117,7 +119,7 @@ def run_trials(
     with progress:
         if jobs == 1 or len(todo) <= 1:
             for trial in todo:
-                rows[trial.key] = _run_one(fn, trial, out_dir)
+                rows[trial.key] = run_and_store(fn, trial, out_dir)
                 progress.advance(trial.key)
         else:
             context = multiprocessing.get_context()

@@ -37,6 +37,7 @@ from mantagrid.interrupts import deferred
 from mantagrid.platform.base import FloatArray, Observation, Platform
 from mantagrid.recording.recorder import Recorder, StepRecord
 from mantagrid.runtime.programs import Program, ProgramGenerator
+from mantagrid.runtime.watch import watchers
 
 
 class Compensator(Protocol):
@@ -158,8 +159,9 @@ def run_episode(
 ) -> Episode:
     """Run ``programs`` on ``platform`` from ``observation`` until they end (see the module
     docstring), but for at least ``min_steps`` periods (holding the level command when no
-    program runs: a run of parked objects only still observes them)."""
-    hub = _Hub(recorders)
+    program runs: a run of parked objects only still observes them). An enclosing
+    :func:`~mantagrid.runtime.watch.watching` adds its recorder to ``recorders``."""
+    hub = _Hub([*recorders, *watchers(platform)])
     running = _start(programs)
     results: dict[str, Any] = {}
     steps = 0
