@@ -6,6 +6,8 @@ needs only the standard library, and nothing in the package imports the test har
 from __future__ import annotations
 
 import ast
+import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -40,6 +42,7 @@ RANKS = {
     "mantagrid.experiments": 9,
     "mantagrid.viewer": 9,
     "mantagrid.reproduce": 9,
+    "mantagrid.rl": 9,
     "mantagrid.commands": 10,
     "mantagrid.cli": 10,
     "mantagrid.testing": 11,
@@ -153,3 +156,31 @@ def test_the_checker_sees_violations() -> None:
     ]
     assert upward("mantagrid.commands.reach", targets) == []
     assert _rank("mantagrid.mocap.tracker") > _rank("mantagrid.mocap.natnet.decode")
+
+
+LEARNING = {"gymnasium", "pettingzoo"}
+
+
+def test_only_the_rl_package_imports_the_learning_libraries() -> None:
+    for path in MODULES:
+        name = _module_name(path)
+        roots = {t.split(".")[0] for t in _imports(path)}
+        if not (name == "mantagrid.rl" or name.startswith("mantagrid.rl.")):
+            assert not roots & LEARNING, f"{name} imports {roots & LEARNING}"
+
+
+def test_the_cli_does_not_import_the_learning_libraries() -> None:
+    script = (
+        "import sys, mantagrid.cli\n"
+        "loaded = sorted(m for m in ('gymnasium', 'pettingzoo') if m in sys.modules)\n"
+        "print('loaded:', loaded)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "PYTHONPATH": str(SRC.parent)},
+    )
+    assert done.returncode == 0, done.stderr
+    assert "loaded: []" in done.stdout

@@ -1,0 +1,55 @@
+"""The platform an environment drives: passed in, or built from a backend name.
+
+With the tracker left at its defaults the backend comes from the registry
+(:func:`~mantagrid.platform.registry.create_platform`, any registered backend and its
+options); a tracker with noise or dropouts is set in the simulated backends' own configs
+(``surface``, ``fabric``, ``mock``), the way each of them takes it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from mantagrid.errors import ConfigError
+from mantagrid.layout import Layout
+from mantagrid.platform.base import Platform
+from mantagrid.platform.registry import canonical_name, create_platform
+from mantagrid.platform.tracking import TrackerConfig
+
+SIMULATED = ("surface", "fabric", "mock")
+
+
+def build_platform(
+    backend: str,
+    layout: Layout,
+    tracker: TrackerConfig | None = None,
+    options: Mapping[str, Any] | None = None,
+) -> Platform:
+    """The backend ``backend`` on ``layout``, its simulated tracker set to ``tracker``."""
+    options = dict(options or {})
+    if tracker is None or tracker == TrackerConfig():
+        return create_platform(backend, layout, options)
+    name = canonical_name(backend)
+    if name not in SIMULATED:
+        raise ConfigError(
+            f"tracker noise and dropouts are options of the simulated backends "
+            f"({', '.join(SIMULATED)}), not of {backend!r}"
+        )
+    if options:
+        raise ConfigError(
+            f"with tracker noise or dropouts the {name} backend is built here and takes no "
+            f"backend options (got {', '.join(sorted(options))}); pass a platform instead"
+        )
+    if name == "surface":
+        from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+
+        return SurfacePlatform(layout, SurfaceConfig(tracker=tracker))
+    if name == "fabric":
+        from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
+
+        config = FabricPlatformConfig.for_sheet(None).model_copy(update={"tracker": tracker})
+        return FabricPlatform(layout, config)
+    from mantagrid.platform.mock import MockConfig, MockPlatform
+
+    return MockPlatform(layout, MockConfig(tracker=tracker))
