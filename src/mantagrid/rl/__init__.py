@@ -8,7 +8,8 @@ and ``gymnasium.make("mantagrid/Reach-v0")`` after ``import mantagrid.rl``:
 * ``mantagrid/ReachTilt-v0``: the same with module-level tilt actions.
 
 Keyword arguments of ``gymnasium.make`` go to :class:`ReachEnv` (``grid``, ``backend``,
-``obj``, ...). Nothing outside this package imports gymnasium or pettingzoo.
+``obj``, ...); :func:`make_vector_env` runs several in processes. Nothing outside this
+package imports gymnasium or pettingzoo.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ require_extra("gymnasium", "rl")
 import gymnasium  # noqa: E402
 
 from mantagrid.rl.reach_env import ReachEnv  # noqa: E402
+from mantagrid.rl.vector import make_vector_env  # noqa: E402
 
 ENV_IDS: dict[str, dict[str, object]] = {
     "mantagrid/Reach-v0": {"action": "heights"},
@@ -41,4 +43,4 @@ def register_envs() -> None:
 
 register_envs()
 
-__all__ = ["ENV_IDS", "ReachEnv", "register_envs"]
+__all__ = ["ENV_IDS", "ReachEnv", "make_vector_env", "register_envs"]
