@@ -104,3 +104,43 @@ def check_point(layout: Layout, point: object, what: str) -> tuple[float, float]
             f"(x in ±{layout.width_m / 2:g}, y in ±{layout.height_m / 2:g})"
         )
     return (x, y)
+
+
+def sample_many(
+    sampler: TaskSampler, specs: tuple[ObjectSpec, ...], rng: np.random.Generator
+) -> tuple[tuple[tuple[float, float], tuple[float, float]], ...]:
+    """(start, target) for each of ``specs``: starts in distinct modules, targets in
+    distinct modules (each object's own start module with ``target_in_start_module``), the
+    starts not overlapping (drawn again until they do not)."""
+    layout = sampler.layout
+    n = len(specs)
+    if n > layout.n_modules:
+        raise ConfigError(
+            f"{n} objects on a {layout.grid} grid: at most one per module ({layout.n_modules})"
+        )
+    for _ in range(100):
+        start_modules = rng.permutation(layout.n_modules)[:n]
+        starts = [sampler.point_in(int(m), sampler.start_margin_m, rng) for m in start_modules]
+        if _overlap(specs, starts):
+            continue
+        if sampler.target_in_start_module:
+            target_modules = start_modules
+        else:
+            target_modules = rng.permutation(layout.n_modules)[:n]
+        targets = [sampler.point_in(int(m), sampler.target_margin_m, rng) for m in target_modules]
+        if all(
+            math.dist(s, t) > sampler.min_distance_m for s, t in zip(starts, targets, strict=True)
+        ):
+            return tuple(zip(starts, targets, strict=True))
+    raise ConfigError(  # pragma: no cover - needs objects that cannot be placed
+        f"could not place {n} objects without overlap in 100 draws"
+    )
+
+
+def _overlap(specs: tuple[ObjectSpec, ...], points: list[tuple[float, float]]) -> bool:
+    for i in range(len(specs)):
+        for j in range(i + 1, len(specs)):
+            gap = math.dist(points[i], points[j])
+            if gap < specs[i].footprint_radius_m + specs[j].footprint_radius_m + 0.01:
+                return True
+    return False
