@@ -336,3 +336,33 @@ def test_registering_again_is_a_no_op() -> None:
     before = {k: gymnasium.registry[k] for k in ENV_IDS}
     mantagrid.rl.register_envs()
     assert {k: gymnasium.registry[k] for k in ENV_IDS} == before
+
+
+def test_the_fabric_backend_runs_the_same_env() -> None:
+    env = ReachEnv(backend="fabric", action="tilt", tracker_noise_m=0.001)
+    try:
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space.contains(obs)
+        for _ in range(3):
+            obs, _, terminated, truncated, info = env.step(np.array([0.05, 0.0], dtype=np.float32))
+            assert env.observation_space.contains(obs)
+        assert info["outcome"] == "running" and not (terminated or truncated)
+        assert info["time_s"] == pytest.approx(0.3)
+    finally:
+        env.close()
+
+
+def test_importing_mantagrid_rl_leaves_pettingzoo_and_mujoco_alone() -> None:
+    script = (
+        "import sys, mantagrid.rl\n"
+        "print('loaded:', sorted(m for m in ('pettingzoo', 'mujoco') if m in sys.modules))\n"
+        "from mantagrid.rl import ModulesEnv\n"
+        "print('then:', 'pettingzoo' in sys.modules)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    done = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert "loaded: []" in done.stdout
+    assert "then: True" in done.stdout

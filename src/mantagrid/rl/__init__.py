@@ -8,11 +8,14 @@ and ``gymnasium.make("mantagrid/Reach-v0")`` after ``import mantagrid.rl``:
 * ``mantagrid/ReachTilt-v0``: the same with module-level tilt actions.
 
 Keyword arguments of ``gymnasium.make`` go to :class:`ReachEnv` (``grid``, ``backend``,
-``obj``, ...); :func:`make_vector_env` runs several in processes. Nothing outside this
-package imports gymnasium or pettingzoo.
+``obj``, ...); :func:`make_vector_env` runs several in processes. :class:`ModulesEnv` (one
+PettingZoo agent per module) is imported on first use, so only it needs pettingzoo. Nothing
+outside this package imports gymnasium or pettingzoo.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
 
 from mantagrid.errors import require_extra
 
@@ -22,6 +25,9 @@ import gymnasium  # noqa: E402
 
 from mantagrid.rl.reach_env import ReachEnv  # noqa: E402
 from mantagrid.rl.vector import make_vector_env  # noqa: E402
+
+if TYPE_CHECKING:
+    from mantagrid.rl.modules_env import ModulesEnv
 
 ENV_IDS: dict[str, dict[str, object]] = {
     "mantagrid/Reach-v0": {"action": "heights"},
@@ -43,4 +49,15 @@ def register_envs() -> None:
 
 register_envs()
 
-__all__ = ["ENV_IDS", "ReachEnv", "make_vector_env", "register_envs"]
+
+def __getattr__(name: str) -> Any:
+    """``ModulesEnv`` on first use: only it needs pettingzoo."""
+    if name == "ModulesEnv":
+        require_extra("pettingzoo", "rl")
+        from mantagrid.rl.modules_env import ModulesEnv
+
+        return ModulesEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+__all__ = ["ENV_IDS", "ModulesEnv", "ReachEnv", "make_vector_env", "register_envs"]
