@@ -175,3 +175,23 @@ def test_a_large_scene_runs_with_dozens_of_objects() -> None:
         obs = platform.apply(platform.level())
     assert all(pose.valid for pose in obs.objects.values())
     assert "object_off_platform" not in _kinds([obs])
+
+
+@pytest.mark.parametrize("grid", ["1x1", "2x2"])
+def test_the_overview_camera_does_not_clip_the_objects(grid: str) -> None:
+    """MuJoCo's near clipping plane is ``vis.map.znear × stat.extent``; the objects parked
+    100 m away before a reset made the extent 200 m, so the plane lay 2 m from the camera
+    and a rendered frame showed the floor without the objects."""
+    import mujoco
+
+    layout = Layout.from_grid(grid)
+    with SurfacePlatform(layout) as platform:
+        platform.reset(Scene((PlacedObject(get_object("sphere"), 0.0, 0.0),)))
+        model, data = platform.model, platform.data
+        camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "overview")
+        distance = float(
+            np.linalg.norm(data.cam_xpos[camera] - platform.true_positions()["sphere"])
+        )
+        near = float(model.vis.map.znear * model.stat.extent)
+        far = float(model.vis.map.zfar * model.stat.extent)
+        assert near < 0.5 * distance < distance < far

@@ -50,9 +50,10 @@ def test_check_env_with_rendering_in_a_process_with_egl() -> None:
         check_env(env.unwrapped)
         frame = gymnasium.make("mantagrid/ReachTilt-v0", render_mode="rgb_array")
         frame.reset(seed=1)
-        image = frame.render()
-        assert image.shape == (360, 480, 3) and image.dtype.name == "uint8", image.shape
-        assert image.std() > 0, "a blank frame"
+        image = frame.render().astype(int)
+        assert image.shape == (360, 480, 3), image.shape
+        red = (image[..., 0] > 100) & (image[..., 0] > 2 * image[..., 1])
+        assert red.sum() > 20, "the (red) sphere is not in the frame"
         print("rendered", image.shape)
         """
     )

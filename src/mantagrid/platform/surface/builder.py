@@ -62,6 +62,12 @@ def build_surface_model(
         rgba=[0.8, 0.8, 0.8, 1],
     )
     rest = config.rest_height_m
+    # the scene's size for rendering (MuJoCo's near clipping plane is vis.map.znear times
+    # it): set, since the objects parked 100 m away until a reset would make it 200 m and
+    # put the near plane 2 m from the camera, beyond the objects
+    spec.stat.extent = extent
+    spec.stat.center = [0.0, 0.0, rest]
+    spec.worldbody.add_light(pos=[0.0, 0.0, rest + 3.0], dir=[0.0, 0.0, -1.0], diffuse=[0.8] * 3)
     spec.worldbody.add_camera(
         name="overview",
         pos=[0, -0.95 * extent - 0.35, rest + 0.95 * extent + 0.35],
