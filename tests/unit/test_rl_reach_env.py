@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import warnings
 
 import numpy as np
 import pytest
@@ -34,8 +35,10 @@ def test_check_env_passes_on_both_ids(env_id: str) -> None:
     env = gymnasium.make(env_id)
     try:
         # rendering needs an OpenGL context chosen before MuJoCo is imported: checked in
-        # a process of its own below
-        check_env(env.unwrapped, skip_render_check=True)
+        # a process of its own below; the checker's warnings are failures here
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env.unwrapped, skip_render_check=True)
     finally:
         env.close()
 
@@ -44,8 +47,10 @@ def test_check_env_with_rendering_in_a_process_with_egl() -> None:
     """The full checker, the rgb_array render mode included (MUJOCO_GL=egl)."""
     script = textwrap.dedent(
         """
+        import warnings
         import gymnasium
         from gymnasium.utils.env_checker import check_env
+        warnings.simplefilter("error")
         env = gymnasium.make("mantagrid.rl:mantagrid/Reach-v0")
         check_env(env.unwrapped)
         frame = gymnasium.make("mantagrid/ReachTilt-v0", render_mode="rgb_array")
