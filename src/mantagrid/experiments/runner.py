@@ -74,7 +74,9 @@ def _run_in_worker(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, 
         return _run_one(fn, trial, out_dir)
 
 
-def _stored(out_dir: Path, trial: Trial) -> dict[str, Any] | None:
+def stored_row(out_dir: Path, trial: Trial) -> dict[str, Any] | None:
+    """The row of ``trial`` stored under ``out_dir/rows`` (same seed and definition), or
+    None: the trial runs (again) when the sweep runs."""
     path = row_path(out_dir, trial.key)
     if not path.is_file():
         return None
@@ -106,7 +108,7 @@ def run_trials(
     rows: dict[str, dict[str, Any]] = {}
     todo: list[Trial] = []
     for trial in trials:
-        stored = _stored(out_dir, trial)
+        stored = stored_row(out_dir, trial)
         if stored is None:
             todo.append(trial)
         else:
