@@ -1,0 +1,51 @@
+"""The reproduction's plan: the full run is the experiments as docs/results made them, the
+quick run a subset of the same trials, and a bad part name is refused before any work."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from mantagrid.errors import ConfigError
+from mantagrid.experiments.runner import row_path
+from mantagrid.reproduce.plan import PARTS, QUICK_SUBSETS, RunSettings, plan
+
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "results"
+
+
+def test_the_full_plan_runs_every_experiment_as_docs_results_made_it(tmp_path: Path) -> None:
+    parts = plan(RunSettings(out_dir=tmp_path, jobs=2))
+    assert [p.part.name for p in parts] == [p.name for p in PARTS]
+    for planned in parts:
+        made_by = (DOCS / planned.part.name).glob("*.md")
+        lines = {line for f in made_by for line in f.read_text().splitlines()}
+        command = f"Made by `{planned.experiment.command(planned.options)}`."
+        assert command in lines, planned.part.name
+        assert planned.command.endswith(f"--out {tmp_path / planned.part.name} --jobs 2")
+        # every row of docs/results is a trial of the plan (same key), and the other way round
+        trials = planned.experiment.trials(planned.options)
+        keys = {row_path(tmp_path, t.key).stem for t in trials}
+        stored = {f.stem for f in (DOCS / planned.part.name / "rows").glob("*.json")}
+        assert keys == stored, planned.part.name
+
+
+def test_the_quick_plan_is_a_subset_of_the_full_trials(tmp_path: Path) -> None:
+    full = {p.part.name: p for p in plan(RunSettings(out_dir=tmp_path))}
+    quick = plan(RunSettings(out_dir=tmp_path, quick=True, jobs=2))
+    assert {p.part.name for p in quick} == set(QUICK_SUBSETS) == set(full)
+    for planned in quick:
+        trials = [repr(t) for t in planned.experiment.trials(planned.options)]
+        everything = [repr(t) for t in full[planned.part.name].experiment.trials(planned.options)]
+        assert trials and set(trials) < set(everything), planned.part.name  # same key, seed, def
+        assert planned.command == (
+            f"mantagrid reproduce --quick --part {planned.part.name} --jobs 2 --out {tmp_path}"
+        )
+
+
+def test_only_the_parts_asked_for_and_a_bad_part_refused(tmp_path: Path) -> None:
+    parts = plan(RunSettings(out_dir=tmp_path, parts=("multi-object",), backend="surface"))
+    assert [p.part.name for p in parts] == ["multi-object"]
+    assert all(t.key.startswith("surface-") for t in parts[0].experiment.trials(parts[0].options))
+    with pytest.raises(ConfigError, match="--part nope: no such part"):
+        plan(RunSettings(out_dir=tmp_path, parts=("nope",)))
