@@ -23,6 +23,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "plan",
     "surface",
     "fabric",
+    "reproduce",
 )
 
 
