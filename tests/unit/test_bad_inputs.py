@@ -408,6 +408,34 @@ CASES: tuple[Case, ...] = (
         "cannot read fabric config sheet.yaml",
     ),
     Case(
+        "reproduce-on-mock",
+        ("reproduce", "--quick", "--backend", "mock"),
+        "reproduce runs on fabric or surface, not 'mock'",
+    ),
+    Case(
+        "reproduce-unknown-sheet",
+        ("reproduce", "--quick", "--fabric", "silk"),
+        "the sheet is taut or draped, not 'silk'",
+    ),
+    Case("reproduce-no-jobs", ("reproduce", "--quick", "--jobs", "0"), "--jobs: give 1 to 256"),
+    Case(
+        "reproduce-unknown-part",
+        ("reproduce", "--quick", "--part", "juggling"),
+        "--part juggling: no such part; the parts: passing-timed,",
+    ),
+    Case(
+        "reproduce-fabric-config-missing",
+        ("reproduce", "--quick", "--fabric-config", "sheet.yaml"),
+        "cannot read fabric config sheet.yaml",
+    ),
+    Case(
+        "reproduce-out-is-a-file",
+        ("reproduce", "--quick", "--out", "notes.txt"),
+        "--out notes.txt is a file: give a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
         "surface-calibrate-unknown-object",
         ("surface", "calibrate", "--objects", "sphere,banana"),
         "unknown object 'banana'",

@@ -60,8 +60,6 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--fabric: the sheet is taut or draped, not {fabric!r}")
         if not 1 <= jobs <= 256:
             raise ConfigError(f"--jobs: give 1 to 256 parallel trials, not {jobs}")
-        if fabric_config is not None and not fabric_config.is_file():
-            raise ConfigError(f"--fabric-config {fabric_config}: no such file")
         folder = out or Path("runs") / ("reproduce-quick" if quick else "reproduce")
         check_output_folder(folder, "--out")
         settings = RunSettings(
@@ -74,7 +72,7 @@ def register(app: typer.Typer) -> None:
             show_progress=not no_progress,
             parts=tuple(part or ()),
         )
-        for planned in plan(settings):  # a bad fabric config fails here, before any work
+        for planned in plan(settings):  # a bad part or fabric config fails here, before work
             planned.experiment.trials(planned.options)
         done = run_reproduction(settings, say=typer.echo)
         typer.echo(f"wrote {done.files.markdown}")

@@ -82,7 +82,15 @@ def reproduce(settings: RunSettings, say: Say = print) -> Reproduction:
             f"{stored} done already; "
             f"whole: {done} of {total} done, {_clock(time.monotonic() - start)} elapsed"
         )
-        run_experiment(planned.experiment, planned.options)
+        try:
+            run_experiment(planned.experiment, planned.options)
+        except KeyboardInterrupt:  # Ctrl-C, SIGTERM: the runner stored every finished row
+            now = sum(_count(p)[1] for p in parts)
+            say(
+                f"stopped in part {k}/{len(parts)} ({planned.part.name}): {now} of {total} "
+                "trials done; the same command resumes there"
+            )
+            raise
         done += n - stored
     rows_by_part = {p.part.name: _rows(p) for p in parts}
     commands = {p.part.name: p.command for p in parts}
