@@ -5,9 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from mantagrid.configuration import ConfigModel
+from mantagrid.experiments.executor_spec import ExecutorSpec
 from mantagrid.layout import parse_grid
 
 DEFAULT_BACKEND: Literal["fabric"] = "fabric"
@@ -23,7 +24,15 @@ class ExperimentOptions(ConfigModel):
     quick: bool = Field(False, description="a small subset that runs in minutes")
     grid: str | None = Field(None, description="only this grid (ROWSxCOLS)")
     out_dir: Path = Field(Path("runs/experiments"), description="tables, figures, rows, runs")
-    jobs: int = Field(1, ge=1, le=256, description="trials run in parallel processes")
+    jobs: int = Field(
+        1, ge=1, le=256, description="trials run in parallel (processes, or Ray tasks in flight)"
+    )
+    executor: Literal["local", "ray"] = Field(
+        "local", description="where trials run: this machine's processes, or Ray tasks"
+    )
+    address: str | None = Field(
+        None, description="--executor ray: local (default), auto, HOST:PORT or ray://HOST:PORT"
+    )
     show_progress: bool = True
     mode: Literal["timed", "closed-loop"] | None = Field(None, description="only this mode")
     backend: Literal["fabric", "surface"] = DEFAULT_BACKEND
@@ -42,6 +51,15 @@ class ExperimentOptions(ConfigModel):
     @classmethod
     def _old_name(cls, value: Any) -> Any:
         return "fabric" if value == "sim" else value
+
+    @model_validator(mode="after")
+    def _executor(self) -> ExperimentOptions:
+        self.executor_spec()  # a ConfigError (one line) for an address without Ray, a bad one
+        return self
+
+    def executor_spec(self) -> ExecutorSpec:
+        """The executor these options name (:mod:`mantagrid.experiments.executors`)."""
+        return ExecutorSpec(self.executor, self.address)
 
     @field_validator("grid")
     @classmethod
