@@ -123,6 +123,10 @@ class ExperimentError(MantagridError):
     """An experiment name or option is unknown, or an experiment could not complete."""
 
 
+class ClusterError(ExperimentError):
+    """The Ray cluster given for trials (``--executor ray --address``) cannot be used."""
+
+
 class NatNetEncodeError(NatNetError, ValueError):
     """A NatNet message cannot be encoded: a value out of range, a packet over 64 KiB."""
 
