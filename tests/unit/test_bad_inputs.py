@@ -408,6 +408,21 @@ CASES: tuple[Case, ...] = (
         "cannot read fabric config sheet.yaml",
     ),
     Case(
+        "experiment-unknown-executor",
+        ("experiment", "passing", "--quick", "--executor", "dask"),
+        "--executor: local or ray, not 'dask'",
+    ),
+    Case(
+        "experiment-address-without-ray",
+        ("experiment", "passing", "--quick", "--address", "auto"),
+        "--address is for --executor ray",
+    ),
+    Case(
+        "experiment-ray-bad-address",
+        ("experiment", "passing", "--quick", "--executor", "ray", "--address", "ray://head"),
+        "--address: give local, auto, HOST:PORT (a running Ray cluster's head) or ray://HOST:PORT",
+    ),
+    Case(
         "reproduce-on-mock",
         ("reproduce", "--quick", "--backend", "mock"),
         "reproduce runs on fabric or surface, not 'mock'",
@@ -427,6 +442,16 @@ CASES: tuple[Case, ...] = (
         "reproduce-fabric-config-missing",
         ("reproduce", "--quick", "--fabric-config", "sheet.yaml"),
         "cannot read fabric config sheet.yaml",
+    ),
+    Case(
+        "reproduce-ray-bad-address",
+        ("reproduce", "--quick", "--executor", "ray", "--address", "head:99999"),
+        "not 'head:99999'",
+    ),
+    Case(
+        "fabric-calibrate-unknown-executor",
+        ("fabric", "calibrate", "--quick", "--executor", "slurm"),
+        "--executor: local or ray, not 'slurm'",
     ),
     Case(
         "reproduce-out-is-a-file",

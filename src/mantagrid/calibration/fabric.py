@@ -33,6 +33,7 @@ from mantagrid.calibration.fabric_search import (
     fit_loss,
 )
 from mantagrid.configuration import validate
+from mantagrid.experiments.executors import TrialExecutor
 from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.runner import run_trials
 from mantagrid.experiments.tables import fmt, markdown_table
@@ -132,9 +133,11 @@ def calibrate_fabric(
     jobs: int = 1,
     progress: Callable[[str], None] | None = None,
     seeds: int = 1,
+    executor: TrialExecutor | None = None,
 ) -> FabricCalibration:
     """Search ``space`` from ``base`` (default: the draped sheet's defaults); each point
-    scored on the fit rows averaged over ``seeds`` placements."""
+    scored on the fit rows averaged over ``seeds`` placements, measured on ``executor``
+    (default: the local one with ``jobs``)."""
     from mantagrid.experiments.interference.trial import run_trial
 
     base = base or FabricPlatformConfig.draped()
@@ -152,6 +155,7 @@ def calibrate_fabric(
                 jobs=jobs,
                 show_progress=False,
                 description="fit rows",
+                executor=executor,
             )
             measured[digest] = mean_rows(done)
         return measured[digest]

@@ -78,3 +78,30 @@ def parse_route(text: str) -> list[int]:
         return [int(part.strip().lstrip("Mm")) for part in text.split(",") if part.strip()]
     except ValueError:
         raise ConfigError(f"bad route {text!r}: expected module ids such as 0,1,3") from None
+
+
+ExecutorOption = Annotated[
+    str,
+    typer.Option(
+        "--executor",
+        help="where trials run: local (this machine: --jobs processes) or ray (Ray tasks; "
+        "needs pip install 'mantagrid[cluster]')",
+    ),
+]
+AddressOption = Annotated[
+    str | None,
+    typer.Option(
+        "--address",
+        help="--executor ray: local (start a local Ray instance on 127.0.0.1, default), auto "
+        "(the running cluster), HOST:PORT (its head) or ray://HOST:PORT (Ray Client)",
+    ),
+]
+
+
+def check_executor(executor: str, address: str | None) -> Any:
+    """``--executor`` and ``--address`` as an
+    :class:`~mantagrid.experiments.executors.ExecutorSpec`, checked before any work: a bad
+    value, or Ray not installed, is one line (exit 2)."""
+    from mantagrid.experiments.executor_spec import executor_spec
+
+    return executor_spec(executor, address)

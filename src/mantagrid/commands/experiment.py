@@ -7,6 +7,8 @@ from typing import Annotated, Any
 
 import typer
 
+from mantagrid.commands.common import AddressOption, ExecutorOption
+
 
 def register(app: typer.Typer) -> None:
     @app.command()
@@ -22,7 +24,14 @@ def register(app: typer.Typer) -> None:
         out: Annotated[
             Path | None, typer.Option("--out", help="output folder (default runs/experiments/NAME)")
         ] = None,
-        jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
+        jobs: Annotated[
+            int,
+            typer.Option(
+                "--jobs", help="trials run in parallel (under --executor ray: tasks in flight)"
+            ),
+        ] = 1,
+        executor: ExecutorOption = "local",
+        address: AddressOption = None,
         backend: Annotated[
             str,
             typer.Option(
@@ -49,12 +58,14 @@ def register(app: typer.Typer) -> None:
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
+        from mantagrid.commands.common import check_executor
         from mantagrid.errors import ConfigError
         from mantagrid.experiments.options import BACKENDS
         from mantagrid.outputs import check_output_folder
 
         if backend not in BACKENDS:
             raise ConfigError(f"experiments run on the fabric or surface backend, not {backend!r}")
+        where = check_executor(executor, address)
         folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
         check_output_folder(folder, "--out")
         run_and_print(
@@ -69,6 +80,8 @@ def register(app: typer.Typer) -> None:
             fabric=fabric,
             fabric_config=fabric_config,
             repeats=repeats,
+            executor=where.kind,
+            address=where.address,
         )
 
 

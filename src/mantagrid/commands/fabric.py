@@ -1,10 +1,11 @@
 """``mantagrid fabric``: the MuJoCo fabric's own tools.
 
-- ``mantagrid fabric calibrate [--out DIR] [--jobs N] [--sweeps N] [--cells N] [--config
-  FILE] [--quick]`` fits the draped sheet's free parameters to the paper's Table II
-  target-reaching rows (no compensation) and writes ``fabric-calibration.yaml`` (use it with
-  ``--config FILE`` on the fabric backend, or ``mantagrid experiment NAME --fabric-config
-  FILE`` for the held-out experiments) and ``calibration.md``; resumable.
+- ``mantagrid fabric calibrate [--out DIR] [--jobs N] [--executor local|ray] [--address A]
+  [--sweeps N] [--cells N] [--config FILE] [--quick]`` fits the draped sheet's free
+  parameters to the paper's Table II target-reaching rows (no compensation) and writes
+  ``fabric-calibration.yaml`` (use it with ``--config FILE`` on the fabric backend, or
+  ``mantagrid experiment NAME --fabric-config FILE`` for the held-out experiments) and
+  ``calibration.md``; resumable. Its fit rows run on the executor asked for.
 """
 
 from __future__ import annotations
@@ -14,12 +15,16 @@ from typing import Annotated
 
 import typer
 
+from mantagrid.commands.common import AddressOption, ExecutorOption
+
 
 def calibrate(
     out: Annotated[Path, typer.Option("--out", help="output folder")] = Path(
         "runs/fabric-calibration"
     ),
     jobs: Annotated[int, typer.Option("--jobs", help="fit rows run in parallel")] = 1,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
     seeds: Annotated[
         int, typer.Option("--seeds", help="placements per fit row (their mean is fitted)")
     ] = 1,
@@ -38,10 +43,12 @@ def calibrate(
     no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
 ) -> None:
     """Fit the draped sheet to the paper's hardware (Table II, target reaching)."""
+    from mantagrid.commands.common import check_executor
     from mantagrid.errors import ConfigError
 
     if jobs < 1 or seeds < 1 or sweeps < 0:
         raise ConfigError("--jobs and --seeds must be at least 1, --sweeps at least 0")
+    where = check_executor(executor, address)
     from mantagrid.outputs import check_output_folder
 
     check_output_folder(out, "--out")
@@ -66,9 +73,12 @@ def calibrate(
         if not no_progress:
             typer.echo(message, err=True)
 
-    result = calibrate_fabric(
-        out, base, QUICK_SPACE if quick else SPACE, sweeps, jobs, progress, seeds
-    )
+    from mantagrid.experiments.executors import open_executor
+
+    with open_executor(where, jobs) as trials_on:
+        result = calibrate_fabric(
+            out, base, QUICK_SPACE if quick else SPACE, sweeps, jobs, progress, seeds, trials_on
+        )
     config_path, report = write_calibration(result, out, " ".join(parts))
     typer.echo(report.read_text())
     typer.echo(f"wrote {config_path}")

@@ -8,6 +8,8 @@ from typing import Annotated
 
 import typer
 
+from mantagrid.commands.common import AddressOption, ExecutorOption
+
 BACKENDS = ("fabric", "surface")
 SHEETS = ("taut", "draped")
 
@@ -22,7 +24,14 @@ def register(app: typer.Typer) -> None:
         backend: Annotated[
             str, typer.Option("--backend", help="fabric (the MuJoCo fabric, default) or surface")
         ] = "fabric",
-        jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
+        jobs: Annotated[
+            int,
+            typer.Option(
+                "--jobs", help="trials run in parallel (under --executor ray: tasks in flight)"
+            ),
+        ] = 1,
+        executor: ExecutorOption = "local",
+        address: AddressOption = None,
         out: Annotated[
             Path | None,
             typer.Option(
@@ -48,6 +57,7 @@ def register(app: typer.Typer) -> None:
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
     ) -> None:
         """Run the paper's experiments (resumable) and report its claims, claim by claim."""
+        from mantagrid.commands.common import check_executor
         from mantagrid.errors import ConfigError
         from mantagrid.outputs import check_output_folder
         from mantagrid.reproduce.plan import RunSettings, plan
@@ -60,6 +70,7 @@ def register(app: typer.Typer) -> None:
             raise ConfigError(f"--fabric: the sheet is taut or draped, not {fabric!r}")
         if not 1 <= jobs <= 256:
             raise ConfigError(f"--jobs: give 1 to 256 parallel trials, not {jobs}")
+        where = check_executor(executor, address)
         folder = out or Path("runs") / ("reproduce-quick" if quick else "reproduce")
         check_output_folder(folder, "--out")
         settings = RunSettings(
@@ -71,6 +82,8 @@ def register(app: typer.Typer) -> None:
             fabric_config=fabric_config,
             show_progress=not no_progress,
             parts=tuple(part or ()),
+            executor=where.kind,
+            address=where.address,
         )
         for planned in plan(settings):  # a bad part or fabric config fails here, before work
             planned.experiment.trials(planned.options)

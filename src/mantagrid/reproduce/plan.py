@@ -131,6 +131,11 @@ class RunSettings:
     show_progress: bool = True
     parts: tuple[str, ...] = ()
     """Only these parts (empty: all); the other parts' claims are not measured."""
+    executor: str = "local"
+    """Where trials run (``local`` or ``ray``); not part of :meth:`command`: rows and the
+    report are the same whichever ran them."""
+    address: str | None = None
+    """``--executor ray``: the Ray cluster's address (None: a local instance)."""
 
     def command(self) -> str:
         """The ``mantagrid reproduce`` command line of these settings."""
@@ -174,6 +179,8 @@ def part_options(part: Part, settings: RunSettings) -> ExperimentOptions:
         "backend": settings.backend,
         "fabric": settings.fabric,
         "fabric_config": settings.fabric_config,
+        "executor": settings.executor,
+        "address": settings.address,
         **dict(part.options),
     }
     return validate(ExperimentOptions, data, "reproduce options")

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from mantagrid.experiments.executors import TrialExecutor, executor_spec, open_executor
 from mantagrid.experiments.runner import run_experiment, stored_row
 from mantagrid.reproduce.claims import ClaimResult, judge_all
 from mantagrid.reproduce.plan import PlannedPart, RunSettings, plan
@@ -65,7 +66,13 @@ def _clock(seconds: float) -> str:
 
 
 def reproduce(settings: RunSettings, say: Say = print) -> Reproduction:
-    """Run every part of the plan (resuming), decide the claims, write the report."""
+    """Run every part of the plan (resuming), decide the claims, write the report; every
+    part's trials on one executor (one Ray instance or connection for the whole run)."""
+    with open_executor(executor_spec(settings.executor, settings.address), settings.jobs) as ex:
+        return _reproduce(settings, say, ex)
+
+
+def _reproduce(settings: RunSettings, say: Say, executor: TrialExecutor) -> Reproduction:
     start = time.monotonic()
     parts = plan(settings)
     counts = [_count(p) for p in parts]
@@ -83,7 +90,7 @@ def reproduce(settings: RunSettings, say: Say = print) -> Reproduction:
             f"whole: {done} of {total} done, {_clock(time.monotonic() - start)} elapsed"
         )
         try:
-            run_experiment(planned.experiment, planned.options)
+            run_experiment(planned.experiment, planned.options, executor)
         except KeyboardInterrupt:  # Ctrl-C, SIGTERM: the runner stored every finished row
             now = sum(_count(p)[1] for p in parts)
             say(
