@@ -48,7 +48,19 @@ RANKS = {
 
 PURE_RANK = 2
 PURE_THIRD_PARTY = {"numpy", "pydantic", "yaml"}
-HEAVY = {"mujoco", "serial", "pyarrow", "matplotlib", "imageio", "imageio_ffmpeg", "rich", "typer"}
+HEAVY = {
+    "mujoco",
+    "serial",
+    "pyarrow",
+    "matplotlib",
+    "imageio",
+    "imageio_ffmpeg",
+    "rich",
+    "typer",
+    "ray",
+}
+RAY_MODULES = {"mantagrid.experiments.ray_executor"}
+"""The only modules that import Ray (the ``cluster`` extra), and only inside functions."""
 
 
 def _module_name(path: Path) -> str:
@@ -124,6 +136,25 @@ def _check_third_party(path: Path) -> None:
         assert third_party <= PURE_THIRD_PARTY, f"{name} (pure) imports {third_party}"
     if name.startswith("mantagrid.drivers"):
         assert not third_party & (HEAVY - {"serial"}), name
+
+
+def test_only_the_ray_executor_imports_ray_and_only_when_it_runs() -> None:
+    for path in MODULES:
+        name = _module_name(path)
+        uses_ray = any(t == "ray" or t.startswith("ray.") for t in _imports(path))
+        assert not uses_ray or name in RAY_MODULES, f"{name} imports ray"
+        if name in RAY_MODULES:
+            tree = ast.parse(path.read_text(encoding="utf-8"))
+            top = [n for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)]
+            assert not any(
+                t == "ray" or t.startswith("ray.") for n in top for t in _node_imports(n)
+            ), f"{name} imports ray at module level"
+
+
+def _node_imports(node: ast.Import | ast.ImportFrom) -> list[str]:
+    if isinstance(node, ast.Import):
+        return [alias.name for alias in node.names]
+    return [node.module or ""] if not node.level else []
 
 
 def test_nothing_in_the_package_imports_the_test_harnesses() -> None:
