@@ -137,3 +137,20 @@ def test_the_cli_and_a_local_run_do_not_import_ray(tmp_path: Path) -> None:
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "False"
+
+
+def test_an_address_where_nothing_answers_is_one_line_at_once(tmp_path: Path) -> None:
+    """Ray retries such an address for minutes; the executor asks the port first."""
+    import socket
+
+    from mantagrid.errors import ClusterError
+    from mantagrid.experiments.ray_executor import RayExecutor
+
+    with socket.socket() as server:  # a port that was free: nothing listens on it now
+        server.bind(("127.0.0.1", 0))
+        port = server.getsockname()[1]
+    for address in (f"127.0.0.1:{port}", f"ray://127.0.0.1:{port}"):
+        with pytest.raises(ClusterError, match=r"nothing accepts connections there") as err:
+            RayExecutor(1, address).run([Trial("t", {})], _row, tmp_path, lambda t, r: None)
+        assert str(err.value).startswith(f"--address {address}: ")
+    assert not (tmp_path / "rows").exists()

@@ -33,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import socket
 import threading
 import time
 from collections import deque
@@ -48,6 +49,26 @@ from mantagrid.interrupts import STOP_SIGNALS, stop_on_signals
 
 WAIT_S = 0.25
 """The driver's wait for a finished task, between checks for a stop signal."""
+PROBE_TIMEOUT_S = 5.0
+"""How long a cluster's ``HOST:PORT`` may take to accept a connection before Ray is asked
+(Ray itself retries an address where nothing answers for minutes)."""
+
+
+def _probe(address: str) -> None:
+    """A :class:`ClusterError` at once when nothing accepts connections at ``address``
+    (``HOST:PORT`` or ``ray://HOST:PORT``; ``auto`` is left to Ray)."""
+    hostport = address.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), PROBE_TIMEOUT_S).close()
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise ClusterError(
+            f"--address {address}: nothing accepts connections there ({reason}); "
+            "is the Ray head running (ray start --head) and the port open?"
+        ) from None
 
 
 def _ray_trial(fn: TrialFunction, trial: Trial, runs_dir: Path, cwd: str) -> dict[str, Any]:
@@ -105,9 +126,13 @@ class RayExecutor:
     def starts_local_instance(self) -> bool:
         return self.address in (None, LOCAL_ADDRESS)
 
-    def _connect(self) -> Any:
+    def connect(self) -> Any:
+        """Start the local instance or join the cluster (once); the ``ray`` module. Running
+        a trial does it; a benchmark calls it to time the start apart."""
         if self._ray is not None:
             return self._ray
+        if self.address is not None and not self.starts_local_instance:
+            _probe(self.address)
         if self.starts_local_instance:
             # Ray's single-machine mode: every port on 127.0.0.1 (set before ray imports)
             os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
@@ -139,7 +164,7 @@ class RayExecutor:
     def run(self, todo: Sequence[Trial], fn: TrialFunction, out_dir: Path, done: RowDone) -> None:
         if not todo:
             return  # nothing to send: Ray is not even started
-        ray = self._connect()
+        ray = self.connect()
         runs_dir = out_dir / "runs"
         cwd = os.getcwd()
         queued = deque(todo)
