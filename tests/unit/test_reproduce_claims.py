@@ -210,6 +210,8 @@ def test_edge_adjacent_above_diagonal() -> None:
     assert verdict(claim, [*rows, passive("target_diagonal", "puck", "none", 0.002)]) == HOLDS
     assert verdict(claim, [*rows, passive("target_diagonal", "puck", "none", 0.004)]) == FAILS
     assert verdict(claim, rows) == NOT_MEASURED
+    # a tenth of a millimetre (the measurement floor) is not a trend
+    assert verdict(claim, [*rows, passive("target_diagonal", "puck", "none", 0.00292)]) == FAILS
     # an object that left the platform ranks above any measured one
     lost = [passive("target_adjacent", "puck", "none", None)]
     assert verdict(claim, [*lost, passive("target_diagonal", "puck", "none", 0.1)]) == HOLDS

@@ -157,9 +157,10 @@ def _target_and_multi(ref: Mapping[str, Any]) -> list[Claim]:
                 f"Objects manipulated at once each reach their target within {limit} m ({where}).",
                 f"{multi[key]['success']} within {limit} m",
                 "multi-object",
-                f"multi-object rows of the case {case} (every seed)",
+                f"multi-object rows of the case {case} (every seed; closed-loop passing)",
                 partial(rules.every_object_reached, case=case, threshold_m=limit),
                 f"{case}-closed-loop.png",
+                ours_rule=True,
             )
         )
     return out

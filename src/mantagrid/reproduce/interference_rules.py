@@ -14,6 +14,7 @@ from typing import Any
 
 from mantagrid.experiments.interference.comparison import NEGLIGIBLE_PCT
 from mantagrid.experiments.interference.metrics import summarise
+from mantagrid.experiments.interference.scenarios import MEASURABLE_RMSE_M
 from mantagrid.reproduce.rules import Judgement, Rows, not_measured, verdict
 
 Entry = Mapping[str, Any]
@@ -39,6 +40,14 @@ def _find(
     return [entries[w] for w in wanted], None
 
 
+def clearly_above(a: float, b: float) -> bool:
+    """``a`` exceeds ``b`` by more than the measurement floor (0.1 mm) and by more than
+    NEGLIGIBLE_PCT (5 %) of ``b``: a tenth of a millimetre is not a trend."""
+    if a == float("inf"):
+        return b < float("inf")
+    return a - b > MEASURABLE_RMSE_M and a > b * (1 + NEGLIGIBLE_PCT / 100)
+
+
 def _rank(entry: Entry) -> float:
     return float("inf") if entry.get("rmse") is None else float(entry["rmse"])
 
@@ -57,7 +66,7 @@ def rmse_text(entry: Entry) -> str:
 
 def adjacent_above_diagonal(rows: Rows, *, obj: str, suffix: str = "") -> Judgement:
     """Target reaching without compensation moves a passive ``obj`` on the edge-adjacent
-    module (two shared actuators) more than on the diagonal one (one)."""
+    module (two shared actuators) clearly more than on the diagonal one (one)."""
     found, missing = _find(
         rows,
         [(f"target_adjacent{suffix}", obj, "none"), (f"target_diagonal{suffix}", obj, "none")],
@@ -66,7 +75,7 @@ def adjacent_above_diagonal(rows: Rows, *, obj: str, suffix: str = "") -> Judgem
         return missing
     adjacent, diagonal = found
     ours = f"RMSE_xy adjacent {rmse_text(adjacent)}, diagonal {rmse_text(diagonal)}"
-    return Judgement(verdict(_rank(adjacent) > _rank(diagonal)), ours)
+    return Judgement(verdict(clearly_above(_rank(adjacent), _rank(diagonal))), ours)
 
 
 def lost_without_compensation(rows: Rows, *, obj: str, scenario: str) -> Judgement:
@@ -115,7 +124,8 @@ def half_between(rows: Rows, *, obj: str, scenario: str) -> Judgement:
 
 
 def larger_for(rows: Rows, *, scenario: str, metric: str, larger: str, smaller: str) -> Judgement:
-    """Without compensation, ``metric`` of the passive ``larger`` exceeds ``smaller``'s."""
+    """Without compensation, ``metric`` of the passive ``larger`` clearly exceeds
+    ``smaller``'s (:func:`clearly_above`)."""
     found, missing = _find(rows, [(scenario, larger, "none"), (scenario, smaller, "none")])
     if missing:
         return missing
@@ -127,7 +137,7 @@ def larger_for(rows: Rows, *, scenario: str, metric: str, larger: str, smaller: 
     )
     a = float("inf") if big.get(metric) is None else float(big[metric])
     b = float("inf") if small.get(metric) is None else float(small[metric])
-    return Judgement(verdict(a > b), f"{metric}: {ours}")
+    return Judgement(verdict(clearly_above(a, b)), f"{metric}: {ours}")
 
 
 def _matches(ours: Entry, paper: Any) -> tuple[bool, str]:
