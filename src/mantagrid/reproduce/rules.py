@@ -88,9 +88,8 @@ def _sides(group: Mapping[str, Mapping[str, Any]]) -> str:
         row = group[d]
         side = row.get("square_side_m")
         if not row.get("success"):
-            parts.append(
-                f"{d} {row.get('outcome', 'failed')} after {row.get('crossings', 0)} crossings"
-            )
+            crossings = plural(int(row.get("crossings", 0)), "crossing")
+            parts.append(f"{d} {row.get('outcome', 'failed')} after {crossings}")
         else:
             parts.append(f"{d} {metres(side)}")
     return "square side " + ", ".join(parts)
@@ -189,7 +188,11 @@ def every_object_reached(rows: Rows, *, case: str, threshold_m: float) -> Judgem
             and o.get("final_error_m") is not None
             and float(o["final_error_m"]) <= threshold_m
         ]
-        errors = ", ".join(f"{o['object']} {fmt(o.get('final_error_m'))} m" for o in objects)
+        errors = ", ".join(
+            f"{o['object']} {fmt(o.get('final_error_m'))} m"
+            + ("" if o in ok else f" ({o.get('outcome', 'not reached')})")
+            for o in objects
+        )
         notes.append(f"seed {run.get('seed', 0)}: {errors}")
         good += bool(objects) and len(ok) == len(objects)
     ours = (
