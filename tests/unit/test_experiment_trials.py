@@ -48,3 +48,17 @@ def test_the_reproducing_command_names_every_option_that_changes_the_rows(tmp_pa
     assert experiment_command("passing", ExperimentOptions(fabric="draped")) == (
         "mantagrid experiment passing --fabric draped"
     )
+
+
+@pytest.mark.sim  # the fabric's fingerprint imports the backend
+def test_directional_quick_rows_are_not_taken_for_full_ones() -> None:
+    """The quick directional trials trace one cycle of the square, the full ones two, under
+    the same keys: a row of the one must not be reused for the other."""
+    from mantagrid.experiments.directional import EXPERIMENT
+
+    full = {t.key: t for t in EXPERIMENT.trials(ExperimentOptions())}
+    quick = EXPERIMENT.trials(ExperimentOptions(quick=True))
+    assert quick and all(t.key in full for t in quick)
+    for trial in quick:
+        assert trial.params["cycles"] != full[trial.key].params["cycles"]
+        assert trial.definition != full[trial.key].definition

@@ -55,6 +55,8 @@ class Directional:
                     f"{mode}-{obj}-{d}",
                     {"mode": mode, "object": obj, "direction": d, "cycles": cycles},
                     0,
+                    # a row of one cycle (--quick) is not a row of two under the same key
+                    "" if cycles == CYCLES else f"cycles-{cycles}",
                 )
                 for obj in objects
                 for d in DIRECTIONS
