@@ -34,13 +34,29 @@ def test_the_quick_plan_is_a_subset_of_the_full_trials(tmp_path: Path) -> None:
     full = {p.part.name: p for p in plan(RunSettings(out_dir=tmp_path))}
     quick = plan(RunSettings(out_dir=tmp_path, quick=True, jobs=2))
     assert {p.part.name for p in quick} == set(QUICK_SUBSETS) == set(full)
+    total = 0
     for planned in quick:
         trials = [repr(t) for t in planned.experiment.trials(planned.options)]
-        everything = [repr(t) for t in full[planned.part.name].experiment.trials(planned.options)]
-        assert trials and set(trials) < set(everything), planned.part.name  # same key, seed, def
+        options = planned.options
+        if QUICK_SUBSETS[planned.part.name].variant:  # the experiment's own --quick trials
+            options = options.model_copy(update={"quick": True})
+        everything = [repr(t) for t in full[planned.part.name].experiment.trials(options)]
+        assert trials and set(trials) <= set(everything), planned.part.name  # key, seed, def
+        assert len(set(trials)) == len(trials)
+        total += len(trials)
         assert planned.command == (
             f"mantagrid reproduce --quick --part {planned.part.name} --jobs 2 --out {tmp_path}"
         )
+    assert total == 38
+
+
+def test_the_quick_run_starts_with_the_longest_trials(tmp_path: Path) -> None:
+    quick = {p.part.name: p for p in plan(RunSettings(out_dir=tmp_path, quick=True))}
+    target = quick["target-reaching"]
+    objects = [t.params["object"] for t in target.experiment.trials(target.options)]
+    assert objects == ["cylinder", "puck", "cube", "dice", "sphere", "apple", "egg"]
+    directional = quick["directional-closed-loop"]
+    assert {t.params["cycles"] for t in directional.experiment.trials(directional.options)} == {1}
 
 
 def test_only_the_parts_asked_for_and_a_bad_part_refused(tmp_path: Path) -> None:

@@ -4,7 +4,9 @@ The full plan runs every experiment as ``docs/results/`` made it (``mantagrid ex
 NAME [--mode M]``). The quick plan runs subsets of the same trials (the same keys, seeds
 and definitions, so a quick folder's rows are rows of the full run): the parts and trial
 parameters in :data:`QUICK_SUBSETS`, chosen to finish in under 15 minutes on a 2-core
-machine with ``--jobs 2``; claims whose rows are not in it are "not measured (quick)".
+machine with ``--jobs 2``; claims whose rows are not in it are "not measured (quick)". The
+directional parts start from the experiment's own ``--quick`` trials (one cycle of the
+square), so their rows are not rows of the full run.
 """
 
 from __future__ import annotations
@@ -61,26 +63,51 @@ PARTS: tuple[Part, ...] = (
     Part("interference", "interference", "Interference, every strategy"),
 )
 
+
+@dataclass(frozen=True)
+class QuickSubset:
+    """A part of the quick run: the trial parameters it keeps, whether it starts from the
+    experiment's own ``--quick`` trials, and which trials run first."""
+
+    keep: Keep = ()
+    variant: bool = False
+    """Start from the experiment's ``--quick`` trials (directional: one cycle of the
+    square instead of two), not the full ones."""
+    first: tuple[str, tuple[Any, ...]] | None = None
+    """Run these first, in this order (the longest trials: a pool of workers idles less at
+    the end of the part); the order changes no row."""
+
+
 PAPER_INTERFERENCE = (
     "target_adjacent",
     "target_diagonal",
     "passing_perpendicular",
     "passing_opposite",
 )
-QUICK_SUBSETS: dict[str, Keep] = {
-    "passing-timed": (("object", ("sphere", "puck")), ("seed", (0, 1))),
-    "passing-closed-loop": (("object", ("sphere", "puck")), ("seed", (0, 1))),
-    "directional-timed": (("object", ("sphere",)),),
-    "directional-closed-loop": (("object", ("sphere",)),),
-    "target-reaching": (("grid", ("2x2",)), ("mode", ("closed-loop",))),
-    "multi-object": (("case", ("2x2-paper",)), ("seed", (0,))),
-    "interference": (
-        ("scenario", PAPER_INTERFERENCE),
-        ("strategy", ("none", "stabilise", "mirror", "full-mirror", "half-mirror")),
-        ("seed", (0,)),
+QUICK_SUBSETS: dict[str, QuickSubset] = {
+    "passing-timed": QuickSubset(
+        (("object", ("sphere", "puck")), ("seed", (0, 1))), first=("object", ("puck",))
+    ),
+    "passing-closed-loop": QuickSubset(
+        (("object", ("sphere", "puck")), ("seed", (0, 1))), first=("object", ("puck",))
+    ),
+    "directional-timed": QuickSubset((("object", ("sphere",)),), variant=True),
+    "directional-closed-loop": QuickSubset((("object", ("sphere",)),), variant=True),
+    "target-reaching": QuickSubset(
+        (("grid", ("2x2",)), ("mode", ("closed-loop",))),
+        first=("object", ("cylinder", "puck", "cube", "dice")),
+    ),
+    "multi-object": QuickSubset((("case", ("2x2-paper",)), ("seed", (0,)))),
+    "interference": QuickSubset(
+        (
+            ("scenario", PAPER_INTERFERENCE),
+            ("strategy", ("none", "stabilise", "mirror", "full-mirror", "half-mirror")),
+            ("seed", (0,)),
+        ),
+        first=("scenario", ("target_adjacent", "target_diagonal")),
     ),
 }
-"""The quick run: per part, the trial parameters it keeps (parts not named do not run)."""
+"""The quick run, per part (parts not named do not run); 38 trials."""
 
 
 def keeps(trial: Trial, keep: Keep) -> bool:
@@ -94,10 +121,10 @@ def keeps(trial: Trial, keep: Keep) -> bool:
 
 @dataclass(frozen=True)
 class Subset:
-    """An experiment restricted to the trials a :data:`Keep` allows (the quick run)."""
+    """An experiment restricted to the trials of a :class:`QuickSubset` (the quick run)."""
 
     inner: Experiment
-    keep: Keep
+    subset: QuickSubset
     label: str
     """The command that makes these rows (``mantagrid reproduce --quick --part ...``)."""
 
@@ -106,7 +133,18 @@ class Subset:
         return self.inner.name
 
     def trials(self, options: ExperimentOptions) -> list[Trial]:
-        return [t for t in self.inner.trials(options) if keeps(t, self.keep)]
+        if self.subset.variant:
+            options = options.model_copy(update={"quick": True})
+        kept = [t for t in self.inner.trials(options) if keeps(t, self.subset.keep)]
+        if self.subset.first is None:
+            return kept
+        key, order = self.subset.first
+
+        def rank(trial: Trial) -> int:
+            value = trial.params.get(key)
+            return order.index(value) if value in order else len(order)
+
+        return sorted(kept, key=rank)  # stable: the experiment's order otherwise
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         return self.inner.run_trial(trial, runs_dir)
