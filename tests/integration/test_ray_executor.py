@@ -45,14 +45,19 @@ SRC = Path(__file__).resolve().parents[2] / "src"
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[str]:
     """A local Ray cluster with 2 CPUs, its ports on loopback; its GCS address."""
+    before = os.environ.get("PYTHONPATH")
     os.environ["PYTHONPATH"] = os.pathsep.join(
-        p for p in (str(SRC), os.environ.get("PYTHONPATH", "")) if p
+        p for p in (str(SRC), before or "") if p
     )  # the cluster's workers import this checkout's mantagrid
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1")
     try:
+        ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1")
         yield str(ray.get_runtime_context().gcs_address)
     finally:
         ray.shutdown()
+        if before is None:
+            del os.environ["PYTHONPATH"]
+        else:
+            os.environ["PYTHONPATH"] = before
 
 
 def options(out: Path, **more: Any) -> ExperimentOptions:
