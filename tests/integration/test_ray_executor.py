@@ -133,6 +133,43 @@ def test_rows_through_ray_are_the_local_executors_then_a_resume_runs_nothing(
     assert sorted((ray_out / "runs").iterdir()) == folders  # no trial ran
 
 
+def test_surface_calibration_fits_through_ray_give_the_one_process_parameters(
+    cluster: str, tmp_path: Path
+) -> None:
+    """``surface calibrate --executor ray``: each object's trajectory fit a Ray task; the
+    merged parameters and fits are those of the fits in one process (1x1, two objects)."""
+    from mantagrid.calibration.surface import (
+        Calibration,
+        _fit_objects_here,
+        fit_objects_as_trials,
+    )
+    from mantagrid.layout import Layout
+    from mantagrid.platform.surface.config import SurfaceConfig
+    from mantagrid.surface.params import SurfaceParams
+
+    layout, objects, config = Layout.from_grid("1x1"), ["sphere", "puck"], SurfaceConfig()
+    base = SurfaceParams()
+    here = Calibration(base, None, [])  # the shape stage is not part of this
+    expected = _fit_objects_here(layout, objects, base, config, here, lambda m: None)
+    shipped = Calibration(base, None, [])
+    with open_executor(ExecutorSpec("ray", cluster), jobs=2) as executor:
+        params = fit_objects_as_trials(
+            "1x1", objects, base, config, executor, tmp_path, shipped, lambda m: None
+        )
+    assert params.model_dump() == expected.model_dump()
+    for a, b in zip(shipped.trajectories, here.trajectories, strict=True):
+        scalars = ("object_name", "ramp_slope", "damping_per_s", "friction")
+        assert [getattr(a, k) for k in scalars] == [getattr(b, k) for k in scalars]
+        assert (a.rmse_undamped_m, a.rmse_fitted_m) == (b.rmse_undamped_m, b.rmse_fitted_m)
+        assert (a.fabric_track == b.fabric_track).all()
+        assert (a.surface_track == b.surface_track).all()
+    assert len(shipped.trajectories) == 2
+    assert sorted(p.name for p in (tmp_path / "rows").iterdir()) == [
+        "object-puck.json",
+        "object-sphere.json",
+    ]
+
+
 def _slow(trial: Trial, runs_dir: Path) -> dict[str, Any]:
     """A trial that marks its start, then runs until stopped (and marks how it ended); each
     step deferred as the episode loop's control periods are, so a stop that arrives in one

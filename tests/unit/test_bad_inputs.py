@@ -454,6 +454,16 @@ CASES: tuple[Case, ...] = (
         "--executor: local or ray, not 'slurm'",
     ),
     Case(
+        "surface-calibrate-address-without-ray",
+        ("surface", "calibrate", "--quick", "--address", "auto"),
+        "--address is for --executor ray",
+    ),
+    Case(
+        "surface-calibrate-no-jobs",
+        ("surface", "calibrate", "--quick", "--jobs", "0"),
+        "--jobs: give 1 to 256 parallel fits, not 0",
+    ),
+    Case(
         "reproduce-out-is-a-file",
         ("reproduce", "--quick", "--out", "notes.txt"),
         "--out notes.txt is a file: give a folder",

@@ -25,11 +25,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import mantagrid
+from mantagrid.experiments.executors import TrialExecutor
+from mantagrid.experiments.trials import Trial
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec, resolve_object
 from mantagrid.platform.base import FloatArray, PlacedObject, Platform, Scene
@@ -311,8 +314,12 @@ def calibrate(
     search: ShapeSearch | None = None,
     config: SurfaceConfig | None = None,
     progress: Progress = lambda message: None,
+    executor: TrialExecutor | None = None,
+    work_dir: Path | None = None,
 ) -> Calibration:
-    """Fit the surface model to the fabric simulation of ``grid``."""
+    """Fit the surface model to the fabric simulation of ``grid``: the static shapes here,
+    the objects' trajectory fits here too, or each as a trial on ``executor`` (its rows
+    under ``work_dir``, resumable; the same parameters, :func:`fit_objects_as_trials`)."""
     layout = Layout.from_grid(grid)
     config = config or SurfaceConfig()
     configs = shape_configurations(layout, seed, n_random)
@@ -328,32 +335,14 @@ def calibrate(
         f"shape fit: RMSE {1000 * shape.rmse_m:.1f} mm (bilinear patches alone "
         f"{1000 * shape.plane_rmse_m:.1f} mm)"
     )
+    calibration = Calibration(shape.params, shape, samples)
     params = shape.params
-    calibration = Calibration(params, shape, samples)
-    if objects:
-        from mantagrid.platform.fabric import FabricPlatform
-
-        with FabricPlatform(layout) as fabric:
-            for name in objects:
-                spec = resolve_object(name)
-                slope = ramp_slope(spec)
-                commands = ramp_commands(layout, slope, fabric.control_period_s)
-                reference = run_trajectory(fabric, spec, layout.module_center(0), commands)
-                params, before, after, track = fit_object(
-                    layout, spec, params, config, reference, commands
-                )
-                value = params.damping_for(spec.name)
-                friction = params.friction_for(spec.name, spec.friction)
-                calibration.trajectories.append(
-                    TrajectoryFit(
-                        spec.name, slope, value, friction, before, after, reference, track
-                    )
-                )
-                progress(
-                    f"trajectory {spec.name}: friction {_triple(friction)}, damping "
-                    f"{value:.2f}/s; path RMSE {100 * before:.1f} cm with the catalogue's "
-                    f"friction -> {100 * after:.1f} cm fitted"
-                )
+    if objects and executor is not None:
+        params = fit_objects_as_trials(
+            grid, objects, params, config, executor, work_dir, calibration, progress
+        )
+    elif objects:
+        params = _fit_objects_here(layout, objects, params, config, calibration, progress)
     provenance = {
         "made_by": f"mantagrid {mantagrid.__version__} `mantagrid surface calibrate --grid {grid}`",
         "reference": "the MuJoCo fabric backend (FabricPlatform, default FabricPlatformConfig)",
@@ -370,6 +359,138 @@ def calibrate(
         {**params.model_dump(), "provenance": provenance}
     )
     return calibration
+
+
+def _report(fit: TrajectoryFit, progress: Progress) -> None:
+    progress(
+        f"trajectory {fit.object_name}: friction {_triple(fit.friction)}, damping "
+        f"{fit.damping_per_s:.2f}/s; path RMSE {100 * fit.rmse_undamped_m:.1f} cm with the "
+        f"catalogue's friction -> {100 * fit.rmse_fitted_m:.1f} cm fitted"
+    )
+
+
+def _fit_one(
+    layout: Layout,
+    fabric: Platform,
+    name: str,
+    params: SurfaceParams,
+    config: SurfaceConfig,
+) -> tuple[SurfaceParams, TrajectoryFit]:
+    """One object's path on the fabric and its fit on the surface: ``params`` with the
+    object's entries, and the fit."""
+    spec = resolve_object(name)
+    slope = ramp_slope(spec)
+    commands = ramp_commands(layout, slope, fabric.control_period_s)
+    reference = run_trajectory(fabric, spec, layout.module_center(0), commands)
+    params, before, after, track = fit_object(layout, spec, params, config, reference, commands)
+    value = params.damping_for(spec.name)
+    friction = params.friction_for(spec.name, spec.friction)
+    fit = TrajectoryFit(spec.name, slope, value, friction, before, after, reference, track)
+    return params, fit
+
+
+def _fit_objects_here(
+    layout: Layout,
+    objects: Sequence[str],
+    params: SurfaceParams,
+    config: SurfaceConfig,
+    calibration: Calibration,
+    progress: Progress,
+) -> SurfaceParams:
+    """The objects' fits in this process, one after the other on one fabric platform."""
+    from mantagrid.platform.fabric import FabricPlatform
+
+    with FabricPlatform(layout) as fabric:
+        for name in objects:
+            params, fit = _fit_one(layout, fabric, name, params, config)
+            calibration.trajectories.append(fit)
+            _report(fit, progress)
+    return params
+
+
+def object_fit_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
+    """One object's trajectory fit as a trial (the runner's executors ship it): its entries
+    in the parameters (damping; friction unless the catalogue's stayed better) and the fit.
+    An object's fit reads only its own entries, so the fits are independent."""
+    from mantagrid.platform.fabric import FabricPlatform
+
+    layout = Layout.from_grid(str(trial.params["grid"]))
+    base = SurfaceParams.model_validate(trial.params["params"])
+    config = SurfaceConfig.model_validate(trial.params["config"])
+    name = str(trial.params["object"])
+    with FabricPlatform(layout) as fabric:
+        params, fit = _fit_one(layout, fabric, name, base, config)
+    friction = params.object_friction.get(fit.object_name)
+    return {
+        "object": fit.object_name,
+        "damping_entry": params.linear_damping_per_s[fit.object_name],
+        "friction_entry": None if friction is None else list(friction),
+        "ramp_slope": fit.ramp_slope,
+        "damping_per_s": fit.damping_per_s,
+        "friction": list(fit.friction),
+        "rmse_undamped_m": fit.rmse_undamped_m,
+        "rmse_fitted_m": fit.rmse_fitted_m,
+        "fabric_track": fit.fabric_track,
+        "surface_track": fit.surface_track,
+    }
+
+
+def fit_objects_as_trials(
+    grid: str,
+    objects: Sequence[str],
+    params: SurfaceParams,
+    config: SurfaceConfig,
+    executor: TrialExecutor,
+    work_dir: Path | None,
+    calibration: Calibration,
+    progress: Progress,
+) -> SurfaceParams:
+    """The objects' fits as trials on ``executor`` (rows under ``work_dir``), merged in
+    the objects' order into ``params``: the parameters the one-process fit gives."""
+    import tempfile
+
+    from mantagrid.experiments.runner import run_trials
+    from mantagrid.experiments.trials import config_digest
+
+    data = {
+        "grid": grid,
+        "params": params.model_dump(mode="json"),
+        "config": config.model_dump(mode="json"),
+    }
+    definition = f"{mantagrid.__version__}+{config_digest(data)}"
+    trials = [
+        Trial(f"object-{name}", {**data, "object": name}, definition=definition) for name in objects
+    ]
+    with tempfile.TemporaryDirectory() as scratch:
+        rows = run_trials(
+            trials,
+            object_fit_trial,
+            work_dir or Path(scratch),
+            show_progress=False,
+            description="trajectory fits",
+            executor=executor,
+        )
+    damping = dict(params.linear_damping_per_s)
+    friction = dict(params.object_friction)
+    for row in rows:
+        name = str(row["object"])
+        damping[name] = float(row["damping_entry"])
+        if row["friction_entry"] is not None:
+            a, b, c = (float(v) for v in row["friction_entry"])
+            friction[name] = (a, b, c)
+        fit = TrajectoryFit(
+            name,
+            float(row["ramp_slope"]),
+            float(row["damping_per_s"]),
+            (float(row["friction"][0]), float(row["friction"][1]), float(row["friction"][2])),
+            float(row["rmse_undamped_m"]),
+            float(row["rmse_fitted_m"]),
+            np.asarray(row["fabric_track"], dtype=float),
+            np.asarray(row["surface_track"], dtype=float),
+        )
+        calibration.trajectories.append(fit)
+        _report(fit, progress)
+    return params.model_copy(update={"linear_damping_per_s": damping, "object_friction": friction})
 
 
 def calibration_figure(calibration: Calibration, layout: Layout, path: Any) -> Any:

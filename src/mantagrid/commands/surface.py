@@ -3,7 +3,9 @@
 - ``mantagrid surface calibrate [--grid 2x2] [--out FILE] [--objects a,b] [--quick]`` fits
   the surface model to the fabric simulation (static shapes, then short object paths) and
   writes the parameter file, a figure beside it (``FILE`` with ``.png``) and a summary;
-  use the file with ``--backend surface --config FILE``.
+  use the file with ``--backend surface --config FILE``. With ``--jobs N`` or ``--executor
+  ray [--address A]`` each object's trajectory fit is a trial on that executor (its rows in
+  ``FILE``'s stem + ``-fits/``, resumable); the parameters are those of the one-process fit.
 - ``mantagrid surface validate [--quick] [--out DIR] [--jobs N]`` runs the validation suite
   (the same scenarios on both backends; the experiment ``surface-validation``).
 """
@@ -15,7 +17,14 @@ from typing import Annotated
 
 import typer
 
-from mantagrid.commands.common import GridOption, JsonOption, print_json, seed_option
+from mantagrid.commands.common import (
+    AddressOption,
+    ExecutorOption,
+    GridOption,
+    JsonOption,
+    print_json,
+    seed_option,
+)
 
 DEFAULT_OBJECTS = "sphere,egg,apple,dice,cube,puck,cylinder"
 
@@ -32,17 +41,27 @@ def calibrate(
         bool, typer.Option("--quick", help="fewer shapes, sphere and puck only (a minute)")
     ] = False,
     seed: Annotated[int, seed_option("seed of the random held-out shapes")] = 0,
+    jobs: Annotated[
+        int, typer.Option("--jobs", help="objects' fits run in parallel (Ray: tasks in flight)")
+    ] = 1,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""
     from mantagrid.calibration.surface import calibrate as run_calibration
     from mantagrid.calibration.surface import calibration_figure
+    from mantagrid.commands.common import check_executor
+    from mantagrid.errors import ConfigError
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
     from mantagrid.outputs import check_output_file
     from mantagrid.surface.fit import ShapeSearch
     from mantagrid.surface.params import save_params
 
+    if not 1 <= jobs <= 256:
+        raise ConfigError(f"--jobs: give 1 to 256 parallel fits, not {jobs}")
+    where = check_executor(executor, address)
     check_output_file(out, "--out")
     check_output_file(out.with_suffix(".png"), "--out (its figure)")
     layout = Layout.from_grid(grid)
@@ -66,9 +85,22 @@ def calibrate(
         if not as_json:
             typer.echo(message, err=True)
 
-    result = run_calibration(
-        grid, names, seed=seed, n_random=1 if quick else 3, search=search, progress=progress
-    )
+    from contextlib import nullcontext
+
+    from mantagrid.experiments.executors import open_executor
+
+    as_trials = where.kind != "local" or jobs > 1
+    with open_executor(where, jobs) if as_trials else nullcontext() as trials_on:
+        result = run_calibration(
+            grid,
+            names,
+            seed=seed,
+            n_random=1 if quick else 3,
+            search=search,
+            progress=progress,
+            executor=trials_on,
+            work_dir=out.with_name(out.stem + "-fits") if as_trials else None,
+        )
     path = save_params(result.params, out)
     figure = calibration_figure(result, layout, path.with_suffix(".png"))
     summary = {
