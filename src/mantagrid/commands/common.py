@@ -85,7 +85,7 @@ ExecutorOption = Annotated[
     typer.Option(
         "--executor",
         help="where trials run: local (this machine: --jobs processes) or ray (Ray tasks; "
-        "needs pip install 'mantagrid[cluster]')",
+        "needs the cluster extra of mantagrid, docs/cluster.md)",
     ),
 ]
 AddressOption = Annotated[
