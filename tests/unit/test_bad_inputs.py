@@ -408,6 +408,69 @@ CASES: tuple[Case, ...] = (
         "cannot read fabric config sheet.yaml",
     ),
     Case(
+        "experiment-unknown-executor",
+        ("experiment", "passing", "--quick", "--executor", "dask"),
+        "--executor: local or ray, not 'dask'",
+    ),
+    Case(
+        "experiment-address-without-ray",
+        ("experiment", "passing", "--quick", "--address", "auto"),
+        "--address is for --executor ray",
+    ),
+    Case(
+        "experiment-ray-bad-address",
+        ("experiment", "passing", "--quick", "--executor", "ray", "--address", "ray://head"),
+        "--address: give local, auto, HOST:PORT (a running Ray cluster's head) or ray://HOST:PORT",
+    ),
+    Case(
+        "reproduce-on-mock",
+        ("reproduce", "--quick", "--backend", "mock"),
+        "reproduce runs on fabric or surface, not 'mock'",
+    ),
+    Case(
+        "reproduce-unknown-sheet",
+        ("reproduce", "--quick", "--fabric", "silk"),
+        "the sheet is taut or draped, not 'silk'",
+    ),
+    Case("reproduce-no-jobs", ("reproduce", "--quick", "--jobs", "0"), "--jobs: give 1 to 256"),
+    Case(
+        "reproduce-unknown-part",
+        ("reproduce", "--quick", "--part", "juggling"),
+        "--part juggling: no such part; the parts: passing-timed,",
+    ),
+    Case(
+        "reproduce-fabric-config-missing",
+        ("reproduce", "--quick", "--fabric-config", "sheet.yaml"),
+        "cannot read fabric config sheet.yaml",
+    ),
+    Case(
+        "reproduce-ray-bad-address",
+        ("reproduce", "--quick", "--executor", "ray", "--address", "head:99999"),
+        "not 'head:99999'",
+    ),
+    Case(
+        "fabric-calibrate-unknown-executor",
+        ("fabric", "calibrate", "--quick", "--executor", "slurm"),
+        "--executor: local or ray, not 'slurm'",
+    ),
+    Case(
+        "surface-calibrate-address-without-ray",
+        ("surface", "calibrate", "--quick", "--address", "auto"),
+        "--address is for --executor ray",
+    ),
+    Case(
+        "surface-calibrate-no-jobs",
+        ("surface", "calibrate", "--quick", "--jobs", "0"),
+        "--jobs: give 1 to 256 parallel fits, not 0",
+    ),
+    Case(
+        "reproduce-out-is-a-file",
+        ("reproduce", "--quick", "--out", "notes.txt"),
+        "--out notes.txt is a file: give a folder",
+        {"notes.txt": "x"},
+        "notes.txt is a file",
+    ),
+    Case(
         "surface-calibrate-unknown-object",
         ("surface", "calibrate", "--objects", "sphere,banana"),
         "unknown object 'banana'",

@@ -25,6 +25,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "fabric",
     "view",
     "replay",
+    "reproduce",
 )
 
 

@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from mantagrid.commands.common import AddressOption, ExecutorOption
 from mantagrid.commands.view import (
     HostOption,
     PortOption,
@@ -35,7 +36,14 @@ def register(app: typer.Typer) -> None:
         out: Annotated[
             Path | None, typer.Option("--out", help="output folder (default runs/experiments/NAME)")
         ] = None,
-        jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
+        jobs: Annotated[
+            int,
+            typer.Option(
+                "--jobs", help="trials run in parallel (under --executor ray: tasks in flight)"
+            ),
+        ] = 1,
+        executor: ExecutorOption = "local",
+        address: AddressOption = None,
         backend: Annotated[
             str,
             typer.Option(
@@ -73,12 +81,14 @@ def register(app: typer.Typer) -> None:
         speed: SpeedOption = "1",
     ) -> None:
         """Run an experiment: trials (resumable), tables (markdown + CSV), figures."""
+        from mantagrid.commands.common import check_executor
         from mantagrid.errors import ConfigError
         from mantagrid.experiments.options import BACKENDS
         from mantagrid.outputs import check_output_folder
 
         if backend not in BACKENDS:
             raise ConfigError(f"experiments run on the fabric or surface backend, not {backend!r}")
+        where = check_executor(executor, address)
         folder = out or Path("runs/experiments") / (name + ("-quick" if quick else ""))
         check_output_folder(folder, "--out")
         if view and trial is None:
@@ -95,6 +105,8 @@ def register(app: typer.Typer) -> None:
             fabric=fabric,
             fabric_config=fabric_config,
             repeats=repeats,
+            executor=where.kind,
+            address=where.address,
         )
         if list_trials:
             list_and_print(name, **options)

@@ -13,7 +13,7 @@ from typing import Any
 from mantagrid.errors import ExperimentError
 from mantagrid.experiments.options import ExperimentOptions
 from mantagrid.experiments.protocol import Experiment
-from mantagrid.experiments.runner import run_and_store
+from mantagrid.experiments.rows import run_and_store
 from mantagrid.experiments.trials import Trial
 
 _SHOWN_KEYS = 8
