@@ -423,6 +423,51 @@ CASES: tuple[Case, ...] = (
         "--address: give local, auto, HOST:PORT (a running Ray cluster's head) or ray://HOST:PORT",
     ),
     Case(
+        "experiment-trial-unknown",
+        ("experiment", "passing", "--quick", "--backend", "surface", "--trial", "nope"),
+        "passing has no trial 'nope' with these options; trials: surface-2x2-timed-sphere-0",
+    ),
+    Case(
+        "experiment-view-without-trial",
+        ("experiment", "passing", "--view"),
+        "--view shows one trial: give --trial KEY",
+    ),
+    Case(
+        "experiment-view-bad-speed",
+        ("experiment", "passing", "--trial", "x", "--view", "--speed", "10"),
+        "--speed: '10' out of range (0.25 to 4, or max)",
+    ),
+    Case("demo-view-bad-speed", ("demo", "--view", "--speed", "0"), "--speed: '0' out of range"),
+    Case(
+        "reach-view-bad-port",
+        (*REACH_MOCK, "--view", "--port", "70000"),
+        "--port: 70000 is not a port number (0 to 65535)",
+    ),
+    Case("view-bad-speed", ("view", "--speed", "fast-ish"), "--speed: 'fast-ish' is not a number"),
+    Case(
+        "view-too-many-objects",
+        ("view", "--grid", "1x1", "--object", "sphere", "--object", "puck"),
+        "2 objects for 1 module(s)",
+    ),
+    Case(
+        "view-unknown-compensation",
+        ("view", "--backend", "mock", "--compensation", "wobble"),
+        "unknown compensation strategy 'wobble'",
+    ),
+    Case("view-bad-port", ("view", "--port", "-1"), "--port: -1 is not a port number"),
+    Case(
+        "replay-missing-folder",
+        ("replay", "nowhere"),
+        "run folder nowhere does not exist or is not a folder",
+    ),
+    Case(
+        "replay-not-a-run-folder",
+        ("replay", "notes/"),
+        "notes is not a run folder (no config.yaml and metadata.json",
+        {"notes/": ""},
+        "an empty folder",
+    ),
+    Case(
         "reproduce-on-mock",
         ("reproduce", "--quick", "--backend", "mock"),
         "reproduce runs on fabric or surface, not 'mock'",

@@ -49,6 +49,14 @@ def parse_speed(text: str) -> float | None:
     return value
 
 
+def check_port(port: int) -> None:
+    """``--port``: 0 (any free one) to 65535."""
+    from mantagrid.errors import ConfigError
+
+    if not 0 <= port <= 65535:
+        raise ConfigError(f"--port: {port} is not a port number (0 to 65535)")
+
+
 @dataclass(frozen=True)
 class ViewArgs:
     """``--view`` and its options, checked before any work."""
@@ -62,6 +70,7 @@ class ViewArgs:
         """The parsed options; ``None`` without ``--view``. A bad ``--speed`` or a missing
         ``view`` extra fails here, before a backend is built."""
         pace = parse_speed(speed)
+        check_port(port)
         if not view:
             return None
         from mantagrid.viewer.server import require_viser
@@ -210,6 +219,7 @@ def register(app: typer.Typer) -> None:
         if seconds is not None and not seconds > 0:
             raise ConfigError(f"--seconds: {seconds} must be positive")
         pace = parse_speed(speed)
+        check_port(port)
         get_strategy(compensation)
         target = demo_target(layout) if layout.rows >= 2 and layout.cols >= 2 else None
         with (
