@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import warnings
 
 import numpy as np
 import pytest
@@ -34,8 +35,10 @@ def test_check_env_passes_on_both_ids(env_id: str) -> None:
     env = gymnasium.make(env_id)
     try:
         # rendering needs an OpenGL context chosen before MuJoCo is imported: checked in
-        # a process of its own below
-        check_env(env.unwrapped, skip_render_check=True)
+        # a process of its own below; the checker's warnings are failures here
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env.unwrapped, skip_render_check=True)
     finally:
         env.close()
 
@@ -44,15 +47,18 @@ def test_check_env_with_rendering_in_a_process_with_egl() -> None:
     """The full checker, the rgb_array render mode included (MUJOCO_GL=egl)."""
     script = textwrap.dedent(
         """
+        import warnings
         import gymnasium
         from gymnasium.utils.env_checker import check_env
+        warnings.simplefilter("error")
         env = gymnasium.make("mantagrid.rl:mantagrid/Reach-v0")
         check_env(env.unwrapped)
         frame = gymnasium.make("mantagrid/ReachTilt-v0", render_mode="rgb_array")
         frame.reset(seed=1)
-        image = frame.render()
-        assert image.shape == (360, 480, 3) and image.dtype.name == "uint8", image.shape
-        assert image.std() > 0, "a blank frame"
+        image = frame.render().astype(int)
+        assert image.shape == (360, 480, 3), image.shape
+        red = (image[..., 0] > 100) & (image[..., 0] > 2 * image[..., 1])
+        assert red.sum() > 20, "the (red) sphere is not in the frame"
         print("rendered", image.shape)
         """
     )
@@ -336,3 +342,33 @@ def test_registering_again_is_a_no_op() -> None:
     before = {k: gymnasium.registry[k] for k in ENV_IDS}
     mantagrid.rl.register_envs()
     assert {k: gymnasium.registry[k] for k in ENV_IDS} == before
+
+
+def test_the_fabric_backend_runs_the_same_env() -> None:
+    env = ReachEnv(backend="fabric", action="tilt", tracker_noise_m=0.001)
+    try:
+        obs, _ = env.reset(seed=0)
+        assert env.observation_space.contains(obs)
+        for _ in range(3):
+            obs, _, terminated, truncated, info = env.step(np.array([0.05, 0.0], dtype=np.float32))
+            assert env.observation_space.contains(obs)
+        assert info["outcome"] == "running" and not (terminated or truncated)
+        assert info["time_s"] == pytest.approx(0.3)
+    finally:
+        env.close()
+
+
+def test_importing_mantagrid_rl_leaves_pettingzoo_and_mujoco_alone() -> None:
+    script = (
+        "import sys, mantagrid.rl\n"
+        "print('loaded:', sorted(m for m in ('pettingzoo', 'mujoco') if m in sys.modules))\n"
+        "from mantagrid.rl import ModulesEnv\n"
+        "print('then:', 'pettingzoo' in sys.modules)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    done = subprocess.run(
+        [sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert "loaded: []" in done.stdout
+    assert "then: True" in done.stdout
