@@ -23,7 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import reach_task
 
 DEFAULT_MODEL = Path(__file__).resolve().parent / "ppo_reach_tilt.zip"
-POLICIES = ("ppo", "pid", "random", "level")
+POLICIES = ("ppo", "ppo_sampled", "pid", "random", "level")
+"""``ppo``: the trained policy's mean action; ``ppo_sampled``: actions drawn from its
+Gaussian, as during training (torch seeded with ``--seed0``)."""
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -42,16 +44,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     unknown = sorted(set(args.policies) - set(POLICIES))
     if unknown:
         parser.error(f"unknown policies {', '.join(unknown)}; choose from {', '.join(POLICIES)}")
-    if "ppo" in args.policies and not args.model.is_file():
+    if {"ppo", "ppo_sampled"} & set(args.policies) and not args.model.is_file():
         parser.error(f"no model at {args.model}: train one with examples/rl/train_ppo.py")
     return args
 
 
 def policy_for(name: str, env: Any, args: argparse.Namespace) -> reach_task.Policy:
-    if name == "ppo":
+    if name in ("ppo", "ppo_sampled"):
+        import torch
         from stable_baselines3 import PPO
 
-        return reach_task.model_policy(PPO.load(args.model, device="cpu"), env)
+        torch.manual_seed(args.seed0)
+        model = PPO.load(args.model, device="cpu")
+        return reach_task.model_policy(model, env, deterministic=name == "ppo")
     if name == "pid":
         return reach_task.pid_policy(env)
     if name == "random":

@@ -1,8 +1,9 @@
 """Draw the learning curve of a training run (``curve.csv``, ``baselines.csv``) as a PNG.
 
 Two panels against timesteps: the mean return and the success rate of the fixed-seed
-evaluations, with the random policy, the level surface and the PID controller on the same
-tasks as horizontal lines. Usage::
+evaluations (the policy's mean action) and of the last 100 training episodes (actions
+sampled from the policy, as PPO explores), with the random policy, the level surface and
+the PID controller on the same fixed tasks as horizontal lines. Usage::
 
     python examples/rl/plot_curve.py [--run examples/rl/run] [--out docs/rl/learning-curve.png]
 """
@@ -42,8 +43,25 @@ def plot(run: Path, out: Path, title: str | None = None) -> Path:
         (figure.add_subplot(1, 2, 1), "eval_mean_return", "mean_return"),
         (figure.add_subplot(1, 2, 2), "eval_success_rate", "success_rate"),
     ]
+    trained = [r for r in curve if r["train_mean_return"] != ""]
     for axes, column, baseline_column in panels:
-        axes.plot(steps, [float(r[column]) for r in curve], "o-", color="tab:blue", label="PPO")
+        axes.plot(
+            steps,
+            [float(r[column]) for r in curve],
+            "o-",
+            color="tab:blue",
+            label="PPO, mean action (fixed tasks)",
+        )
+        train_column = column.replace("eval_", "train_")
+        axes.plot(
+            [int(r["timesteps"]) for r in trained],
+            [float(r[train_column]) for r in trained],
+            "s-",
+            color="tab:purple",
+            alpha=0.6,
+            markersize=3,
+            label="PPO, sampled actions (last 100 training episodes)",
+        )
         for row in baselines:
             color, style = BASELINE_STYLE.get(row["policy"], ("black", "--"))
             axes.axhline(float(row[baseline_column]), color=color, ls=style, label=row["policy"])
@@ -52,7 +70,7 @@ def plot(run: Path, out: Path, title: str | None = None) -> Path:
     panels[0][0].set_ylabel("mean episode return")
     panels[1][0].set_ylabel("success rate (executor's rule)")
     panels[1][0].set_ylim(-0.05, 1.05)
-    panels[0][0].legend(loc="lower right", fontsize=8)
+    panels[0][0].legend(loc="lower right", fontsize=7)
     wall = float(curve[-1]["wall_s"])
     figure.suptitle(
         title

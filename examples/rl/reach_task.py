@@ -119,13 +119,15 @@ def make_learning_view(env: Any) -> Any:
 
 
 # ---------------------------------------------------------------------- policies
-def model_policy(model: Any, env: Any) -> Policy:
-    """A trained stable-baselines3 model as a policy of the raw environment (deterministic)."""
+def model_policy(model: Any, env: Any, *, deterministic: bool = True) -> Policy:
+    """A trained stable-baselines3 model as a policy of the raw environment: the mean action
+    (``deterministic``) or actions sampled from the policy's Gaussian, as in training (seed
+    torch for repeatable samples)."""
     scale = observation_scale(env)
     tilt = max_tilt(env)
 
     def act(obs: NDArray[np.float32], info: dict[str, Any]) -> NDArray[np.float32]:
-        action, _ = model.predict((obs / scale).astype(np.float32), deterministic=True)
+        action, _ = model.predict((obs / scale).astype(np.float32), deterministic=deterministic)
         return np.asarray(np.clip(action, -1.0, 1.0) * tilt, dtype=np.float32)
 
     return act

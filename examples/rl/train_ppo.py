@@ -57,11 +57,18 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     parser.add_argument("--curve-episodes", type=int, default=len(reach_task.CURVE_SEEDS))
     parser.add_argument("--out", type=Path, default=Path("examples/rl/run"))
+    parser.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the run in --out (its model.zip and curve.csv) up to --timesteps",
+    )
     args = parser.parse_args(argv)
     if args.timesteps <= 0 or args.eval_every <= 0 or args.n_envs <= 0:
         parser.error("--timesteps, --eval-every and --n-envs must be positive")
     if not 1 <= args.curve_episodes <= len(reach_task.CURVE_SEEDS):
         parser.error(f"--curve-episodes must be in 1..{len(reach_task.CURVE_SEEDS)}")
+    if args.resume and not all((args.out / n).is_file() for n in ("model.zip", "curve.csv")):
+        parser.error(f"--resume: no model.zip and curve.csv in {args.out}")
     return args
 
 
@@ -85,37 +92,46 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     seeds = reach_task.CURVE_SEEDS[: args.curve_episodes]
     eval_env = reach_task.make_env()
 
-    baselines = []
-    for name, policy in (
-        ("random", reach_task.random_policy(eval_env, args.seed)),
-        ("level", reach_task.level_policy()),
-        ("pid", reach_task.pid_policy(eval_env)),
-    ):
-        summary = reach_task.summarise(reach_task.run_episodes(eval_env, policy, seeds))
-        baselines.append({"policy": name, **summary.row()})
-        print(f"{name}: {summary}", flush=True)
-    write_rows(args.out / "baselines.csv", BASELINE_FIELDS, baselines)
+    if not args.resume:
+        baselines = []
+        for name, policy in (
+            ("random", reach_task.random_policy(eval_env, args.seed)),
+            ("level", reach_task.level_policy()),
+            ("pid", reach_task.pid_policy(eval_env)),
+        ):
+            summary = reach_task.summarise(reach_task.run_episodes(eval_env, policy, seeds))
+            baselines.append({"policy": name, **summary.row()})
+            print(f"{name}: {summary}", flush=True)
+        write_rows(args.out / "baselines.csv", BASELINE_FIELDS, baselines)
 
+    rows: list[dict[str, Any]] = []
+    wall_before = 0.0
+    if args.resume:
+        rows = [dict(r) for r in csv.DictReader((args.out / "curve.csv").open(newline=""))]
+        wall_before = float(rows[-1]["wall_s"])
     vec_env = make_vec_env(
         lambda: reach_task.make_learning_view(reach_task.make_env()),
         n_envs=args.n_envs,
-        seed=args.seed,
+        # a resumed run draws other training tasks than the first session did
+        seed=args.seed + len(rows) * 1000 if args.resume else args.seed,
         vec_env_cls=SubprocVecEnv if args.subproc else DummyVecEnv,
     )
-    model = PPO(
-        "MlpPolicy",
-        vec_env,
-        device="cpu",
-        seed=args.seed,
-        n_steps=args.n_steps,
-        batch_size=args.batch_size,
-        gamma=args.gamma,
-        learning_rate=args.learning_rate,
-        policy_kwargs={"log_std_init": args.log_std_init, "net_arch": [64, 64]},
-        verbose=0,
-    )
-    rows: list[dict[str, Any]] = []
-    started = time.perf_counter()
+    if args.resume:
+        model = PPO.load(args.out / "model.zip", env=vec_env, device="cpu")
+    else:
+        model = PPO(
+            "MlpPolicy",
+            vec_env,
+            device="cpu",
+            seed=args.seed,
+            n_steps=args.n_steps,
+            batch_size=args.batch_size,
+            gamma=args.gamma,
+            learning_rate=args.learning_rate,
+            policy_kwargs={"log_std_init": args.log_std_init, "net_arch": [64, 64]},
+            verbose=0,
+        )
+    started = time.perf_counter() - wall_before
 
     def evaluate(timesteps: int, infos: list[dict[str, Any]]) -> None:
         results = reach_task.run_episodes(eval_env, reach_task.model_policy(model, eval_env), seeds)
@@ -149,7 +165,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 
         def __init__(self) -> None:
             super().__init__()
-            self.next_eval = args.eval_every
+            self.next_eval = model.num_timesteps + args.eval_every
             self.episodes: list[dict[str, Any]] = []
 
         def _on_step(self) -> bool:
@@ -163,10 +179,13 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
                 self.next_eval += args.eval_every
             return True
 
-    evaluate(0, [])
+    if not args.resume:
+        evaluate(0, [])
     callback = Curve()
-    model.learn(total_timesteps=args.timesteps, callback=callback)
-    if rows[-1]["timesteps"] != model.num_timesteps:
+    remaining = args.timesteps - model.num_timesteps
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=callback, reset_num_timesteps=False)
+    if int(rows[-1]["timesteps"]) != model.num_timesteps:
         evaluate(model.num_timesteps, callback.episodes)
     wall = time.perf_counter() - started
     model.save(args.out / "model.zip")
