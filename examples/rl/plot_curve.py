@@ -27,10 +27,12 @@ def read_rows(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(handle))
 
 
-def plot(run: Path, out: Path, title: str | None = None) -> Path:
-    """Write the figure of the run folder ``run`` to ``out``."""
+def plot(run: Path, out: Path, title: str | None = None, marks: tuple[int, ...] = ()) -> Path:
+    """Write the figure of the run folder ``run`` to ``out`` (``marks``: timesteps where a
+    training session was resumed, drawn as vertical lines)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import FuncFormatter
 
     curve = read_rows(run / "curve.csv")
     baselines = read_rows(run / "baselines.csv")
@@ -66,7 +68,14 @@ def plot(run: Path, out: Path, title: str | None = None) -> Path:
             color, style = BASELINE_STYLE.get(row["policy"], ("black", "--"))
             axes.axhline(float(row[baseline_column]), color=color, ls=style, label=row["policy"])
         axes.set_xlabel("training timesteps (0.1 s each)")
+        axes.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
         axes.grid(alpha=0.3)
+    for mark in marks:
+        for axes, _, _ in panels:
+            axes.axvline(mark, color="black", lw=0.8, alpha=0.4)
+        panels[1][0].annotate(
+            " resumed", (mark, 0.98), fontsize=7, va="top", color="black", alpha=0.6
+        )
     panels[0][0].set_ylabel("mean episode return")
     panels[1][0].set_ylabel("success rate (executor's rule)")
     panels[1][0].set_ylim(-0.05, 1.05)
@@ -88,11 +97,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--run", type=Path, default=Path("examples/rl/run"))
     parser.add_argument("--out", type=Path, default=Path("docs/rl/learning-curve.png"))
     parser.add_argument("--title", default=None)
+    parser.add_argument(
+        "--mark", type=int, action="append", default=[], help="timesteps of a resume"
+    )
     args = parser.parse_args(argv)
     for name in ("curve.csv", "baselines.csv"):
         if not (args.run / name).is_file():
             parser.error(f"no {name} in {args.run}: run examples/rl/train_ppo.py --out {args.run}")
-    print(plot(args.run, args.out, args.title))
+    print(plot(args.run, args.out, args.title, tuple(args.mark)))
     return 0
 
 
