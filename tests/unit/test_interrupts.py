@@ -251,3 +251,35 @@ def test_a_signal_stops_a_parallel_sweep_without_running_its_queued_trials(
     # the running ones were told to stop (they end as interrupted, as under Ctrl-C)
     assert sorted(p.stem for p in marks.glob("*.interrupted")) == started
     assert not list((tmp_path / "out").glob("rows/*.json"))  # nothing half-done is stored
+
+
+def _fast_or_slow_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
+    if trial.params.get("fast"):
+        return {"done": True}
+    return _slow_trial(trial, runs_dir)
+
+
+def test_an_idle_worker_of_a_stopped_sweep_ends_without_a_traceback(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str]
+) -> None:
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    out = tmp_path / "out"
+    trials = [
+        Trial("fast", {"marks": str(marks), "fast": True}),
+        Trial("slow", {"marks": str(marks)}),
+    ]
+
+    def stop_when_the_fast_one_is_stored() -> None:
+        while not ((marks / "slow.started").exists() and (out / "rows" / "fast.json").exists()):
+            time.sleep(0.05)
+        time.sleep(0.3)  # the fast trial's worker is back waiting for work
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    sender = threading.Thread(target=stop_when_the_fast_one_is_stored, daemon=True)
+    sender.start()
+    with pytest.raises(Interrupted), stop_on_signals():
+        run_trials(trials, _fast_or_slow_trial, out, jobs=2, show_progress=False)
+    assert (marks / "slow.interrupted").exists()
+    err = capfd.readouterr().err
+    assert "Traceback" not in err, err

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import signal
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -37,7 +38,7 @@ from mantagrid.experiments.executor_spec import (
 )
 from mantagrid.experiments.rows import TrialFunction, run_and_store
 from mantagrid.experiments.trials import Trial
-from mantagrid.interrupts import stop_on_signals
+from mantagrid.interrupts import STOP_SIGNALS, stop_on_signals
 
 __all__ = [
     "CLUSTER_EXTRA",
@@ -112,8 +113,16 @@ _worker_stop: Any = None
 
 
 def _init_worker(stop: Any) -> None:
+    """A new worker: it keeps the sweep's stop event and drops the handlers it inherited
+    from the parent (``stop_on_signals``), which would raise ``Interrupted`` in a worker
+    waiting for work and print a traceback. Waiting, a worker ends quietly on SIGTERM and
+    SIGHUP and ignores SIGINT (the parent takes Ctrl-C and stops the workers by SIGTERM);
+    in a trial, :func:`_run_in_worker` makes SIGTERM and SIGHUP stop the trial."""
     global _worker_stop
     _worker_stop = stop
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run_in_worker(fn: TrialFunction, trial: Trial, out_dir: Path) -> dict[str, Any]:
