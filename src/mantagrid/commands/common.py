@@ -80,6 +80,16 @@ def parse_route(text: str) -> list[int]:
         raise ConfigError(f"bad route {text!r}: expected module ids such as 0,1,3") from None
 
 
+SheetOption = Annotated[
+    str,
+    typer.Option("--fabric", help="the fabric backend's sheet: taut (default) or draped (paper's)"),
+]
+"""``--fabric`` of the experiments and ``reproduce`` (a value, not optional)."""
+FabricConfigOption = Annotated[
+    Path | None,
+    typer.Option("--fabric-config", help="a fabric config YAML (e.g. a calibration) to run on"),
+]
+
 ExecutorOption = Annotated[
     str,
     typer.Option(

@@ -7,7 +7,12 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from mantagrid.commands.common import AddressOption, ExecutorOption
+from mantagrid.commands.common import (
+    AddressOption,
+    ExecutorOption,
+    FabricConfigOption,
+    SheetOption,
+)
 from mantagrid.commands.view import (
     HostOption,
     PortOption,
@@ -52,18 +57,8 @@ def register(app: typer.Typer) -> None:
                 "surface); rows of other backends are kept apart by their key",
             ),
         ] = "fabric",
-        fabric: Annotated[
-            str,
-            typer.Option(
-                "--fabric", help="the fabric backend's sheet: taut (default) or draped (paper's)"
-            ),
-        ] = "taut",
-        fabric_config: Annotated[
-            Path | None,
-            typer.Option(
-                "--fabric-config", help="a fabric config YAML (e.g. a calibration) to run on"
-            ),
-        ] = None,
+        fabric: SheetOption = "taut",
+        fabric_config: FabricConfigOption = None,
         repeats: Annotated[
             int | None, typer.Option("--repeats", help="at most this many seeds per trial")
         ] = None,

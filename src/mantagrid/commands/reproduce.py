@@ -8,7 +8,12 @@ from typing import Annotated
 
 import typer
 
-from mantagrid.commands.common import AddressOption, ExecutorOption
+from mantagrid.commands.common import (
+    AddressOption,
+    ExecutorOption,
+    FabricConfigOption,
+    SheetOption,
+)
 
 BACKENDS = ("fabric", "surface")
 SHEETS = ("taut", "draped")
@@ -38,18 +43,8 @@ def register(app: typer.Typer) -> None:
                 "--out", help="output folder (default runs/reproduce or runs/reproduce-quick)"
             ),
         ] = None,
-        fabric: Annotated[
-            str,
-            typer.Option(
-                "--fabric", help="the fabric backend's sheet: taut (default) or draped (paper's)"
-            ),
-        ] = "taut",
-        fabric_config: Annotated[
-            Path | None,
-            typer.Option(
-                "--fabric-config", help="a fabric config YAML (e.g. a calibration) to run on"
-            ),
-        ] = None,
+        fabric: SheetOption = "taut",
+        fabric_config: FabricConfigOption = None,
         part: Annotated[
             list[str] | None,
             typer.Option("--part", help="only this part (repeatable; e.g. passing-timed)"),
