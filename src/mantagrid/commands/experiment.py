@@ -103,12 +103,24 @@ def register(app: typer.Typer) -> None:
             executor=where.kind,
             address=where.address,
         )
-        if list_trials:
-            list_and_print(name, **options)
-        elif trial is not None:
-            run_trial_and_print(name, trial, viewing, **options)
-        else:
-            run_and_print(name, **options)
+        _dispatch(name, options, trial=trial, list_trials=list_trials, viewing=viewing)
+
+
+def _dispatch(
+    name: str,
+    options: dict[str, Any],
+    *,
+    trial: str | None,
+    list_trials: bool,
+    viewing: ViewArgs | None,
+) -> None:
+    """The sweep, one trial (``--trial``) or the list of trials (``--list-trials``)."""
+    if list_trials:
+        list_and_print(name, **options)
+    elif trial is not None:
+        run_trial_and_print(name, trial, viewing, **options)
+    else:
+        run_and_print(name, **options)
 
 
 def _experiment_and_options(

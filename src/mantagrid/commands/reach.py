@@ -189,6 +189,11 @@ def demo_target(layout: object) -> tuple[float, float]:
 
 
 def register(app: typer.Typer) -> None:
+    _register_reach(app)
+    _register_demo(app)
+
+
+def _register_reach(app: typer.Typer) -> None:
     @app.command()
     def reach(
         grid: GridOption = "2x2",
@@ -237,6 +242,8 @@ def register(app: typer.Typer) -> None:
             view=ViewArgs.from_options(view, host, port, speed),
         )
 
+
+def _register_demo(app: typer.Typer) -> None:
     @app.command()
     def demo(
         grid: GridOption = "2x2",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import contextlib
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -25,6 +25,9 @@ from mantagrid.commands.view import (
     ViewOption,
     enter_viewer,
 )
+
+if TYPE_CHECKING:
+    from mantagrid.runtime.parallel import MultiResult
 
 
 def register(app: typer.Typer) -> None:
@@ -87,30 +90,40 @@ def register(app: typer.Typer) -> None:
                 recorders=recorders,
             )
             result, run_dir = run_multi_job(platform, options)
-        report: list[dict[str, Any]] = [
-            {
-                "object": r.object_name,
-                "success": r.success,
-                "final_error_m": r.final_error_m,
-                "final_position": None if r.final_position is None else list(r.final_position),
-                "time_s": r.time_s,
-                "modules_visited": r.modules_visited,
-                "transfers": r.transfers,
-                "retries": r.retries,
-                "outcome": r.outcome,
-                "run_dir": str(run_dir),
-            }
-            for r in (*result.results.values(), *result.parked.values())
-        ]
-        if as_json:
-            print_json(report)
-        else:
-            for row in report:
-                typer.echo(_report_line(row))
-            typer.echo(f"makespan {result.makespan} steps, {result.arbitrations} arbitrations")
-            typer.echo(f"run folder: {run_dir}")
+        _print_report(_report_rows(result, run_dir), result, run_dir, as_json)
         if not result.success:
             raise typer.Exit(1)
+
+
+def _report_rows(result: MultiResult, run_dir: Path) -> list[dict[str, Any]]:
+    """One row per object, moving or parked, for ``--json`` and the text report."""
+    return [
+        {
+            "object": r.object_name,
+            "success": r.success,
+            "final_error_m": r.final_error_m,
+            "final_position": None if r.final_position is None else list(r.final_position),
+            "time_s": r.time_s,
+            "modules_visited": r.modules_visited,
+            "transfers": r.transfers,
+            "retries": r.retries,
+            "outcome": r.outcome,
+            "run_dir": str(run_dir),
+        }
+        for r in (*result.results.values(), *result.parked.values())
+    ]
+
+
+def _print_report(
+    report: list[dict[str, Any]], result: MultiResult, run_dir: Path, as_json: bool
+) -> None:
+    if as_json:
+        print_json(report)
+        return
+    for row in report:
+        typer.echo(_report_line(row))
+    typer.echo(f"makespan {result.makespan} steps, {result.arbitrations} arbitrations")
+    typer.echo(f"run folder: {run_dir}")
 
 
 def _report_line(row: dict[str, Any]) -> str:

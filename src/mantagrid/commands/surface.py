@@ -13,7 +13,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -25,6 +25,9 @@ from mantagrid.commands.common import (
     print_json,
     seed_option,
 )
+
+if TYPE_CHECKING:
+    from mantagrid.calibration.surface import Calibration
 
 DEFAULT_OBJECTS = "sphere,egg,apple,dice,cube,puck,cylinder"
 
@@ -103,23 +106,7 @@ def calibrate(
         )
     path = save_params(result.params, out)
     figure = calibration_figure(result, layout, path.with_suffix(".png"))
-    summary = {
-        "params_file": str(path),
-        "figure": str(figure),
-        "shape_rmse_m": result.params.provenance["shape_rmse_m"],
-        "shape_rmse_bilinear_only_m": result.params.provenance["shape_rmse_bilinear_only_m"],
-        "shape_rmse_held_out_m": result.params.provenance["shape_rmse_held_out_m"],
-        "trajectories": [t.to_dict() for t in result.trajectories],
-    }
-    if as_json:
-        print_json(summary)
-        return
-    typer.echo(f"wrote {path}")
-    typer.echo(f"wrote {figure}")
-    typer.echo(
-        f"use it with: mantagrid reach --backend surface --config {path} ... "
-        "(or SurfaceConfig(params_file=...))"
-    )
+    _print_calibration(result, path, figure, as_json)
 
 
 def validate(
@@ -145,6 +132,27 @@ def validate(
         jobs=jobs,
         show_progress=not no_progress,
         fabric=fabric,
+    )
+
+
+def _print_calibration(result: Calibration, path: Path, figure: Path, as_json: bool) -> None:
+    """The calibration's summary (``--json``) or where its files went."""
+    summary = {
+        "params_file": str(path),
+        "figure": str(figure),
+        "shape_rmse_m": result.params.provenance["shape_rmse_m"],
+        "shape_rmse_bilinear_only_m": result.params.provenance["shape_rmse_bilinear_only_m"],
+        "shape_rmse_held_out_m": result.params.provenance["shape_rmse_held_out_m"],
+        "trajectories": [t.to_dict() for t in result.trajectories],
+    }
+    if as_json:
+        print_json(summary)
+        return
+    typer.echo(f"wrote {path}")
+    typer.echo(f"wrote {figure}")
+    typer.echo(
+        f"use it with: mantagrid reach --backend surface --config {path} ... "
+        "(or SurfaceConfig(params_file=...))"
     )
 
 

@@ -77,6 +77,28 @@ AGENT_OBS_SIZE = sum(size for _, size in AGENT_FIELDS)
 MAX_SPEED_MPS = 5.0
 
 
+def _object_choices(
+    objects: int | Sequence[str | ObjectSpec | None], obj: str | ObjectSpec | None, layout: Layout
+) -> tuple[ObjectSpec | None, ...]:
+    """The object of each episode's tasks (``None``: drawn from the catalogue), checked."""
+    if isinstance(objects, bool):
+        raise ConfigError(f"objects: a count or a list of objects, not {objects!r}")
+    if isinstance(objects, int):
+        if objects < 1:
+            raise ConfigError(f"objects must be at least 1, got {objects}")
+        choices: list[ObjectSpec | None] = [resolve_task_object(obj)] * objects
+    else:
+        choices = [resolve_task_object(o) for o in objects]
+        if not choices:
+            raise ConfigError("objects: give at least one")
+    if len(choices) > layout.n_modules:
+        raise ConfigError(
+            f"{len(choices)} objects on a {layout.grid} grid: at most one per module "
+            f"({layout.n_modules})"
+        )
+    return tuple(choices)
+
+
 def agent_name(module: int) -> str:
     return f"M{module}"
 
@@ -138,20 +160,7 @@ class ModulesEnv(ParallelEnv[str, ObsArray, NDArray[np.float32]]):  # type: igno
             raise ConfigError(f"{type(platform).__name__} cannot render (no render())")
         self.render_mode = render_mode
         self.render_size = render_size
-        if isinstance(objects, int) and not isinstance(objects, bool):
-            if objects < 1:
-                raise ConfigError(f"objects must be at least 1, got {objects}")
-            choices: list[ObjectSpec | None] = [resolve_task_object(obj)] * objects
-        else:
-            choices = [resolve_task_object(o) for o in objects]  # type: ignore[union-attr]
-            if not choices:
-                raise ConfigError("objects: give at least one")
-        if len(choices) > self.layout.n_modules:
-            raise ConfigError(
-                f"{len(choices)} objects on a {self.layout.grid} grid: at most one per module "
-                f"({self.layout.n_modules})"
-            )
-        self.object_choices = tuple(choices)
+        self.object_choices = _object_choices(objects, obj, self.layout)
         self.sampler = TaskSampler(self.layout, None, target_in_start_module=target_in_start_module)
         self.success = success or SuccessCriteria()
         self.reward_config = reward or RewardConfig()

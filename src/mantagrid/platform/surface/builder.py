@@ -97,7 +97,13 @@ def build_surface_model(
             friction=[slide, slide, torsion, roll, roll],
             solref=[0.004, 1.0],
         )
-    model = spec.compile()
+    return _indexed(spec.compile(), objects, params)
+
+
+def _indexed(
+    model: mujoco.MjModel, objects: Sequence[ObjectSpec], params: SurfaceParams
+) -> SurfaceModel:
+    """The compiled model with the addresses of its objects and tiles, and their damping."""
     object_qpos, object_dof, object_body, tile_mocap, tile_geom = [], [], [], [], []
     for obj in objects:
         joint = model.joint(f"{object_body_name(obj.name)}_free")
