@@ -222,11 +222,16 @@ def test_a_reach_task_over_emulated_boards_and_natnet(rig: Rig) -> None:
     # the actuators moved for real: the measured heights followed the commands
     raised = max(float(np.max(o.actuator_heights)) for o in observations)
     assert raised > 0.03
-    # every command was answered within its deadline (the pacing figures, 10 Hz on the wall
-    # clock and the round trips, are printed below and measured by
-    # benchmarks/serial_roundtrip.py: tests do not assert on wall-clock time)
+    # the links carried every frame intact, and any reply that came too late was recovered
+    # by the driver's retry (the task reached). How many were late depends on the machine's
+    # load (a stalled test process misses the 0.5 s deadline: seen once in CI, a 2 s stall),
+    # and tests do not assert on wall-clock time; the pacing figures (10 Hz on the wall clock,
+    # the round trips) are printed below and measured by benchmarks/serial_roundtrip.py
     assert stats["periods"] >= 1 and stats["overruns"] <= stats["periods"]
-    assert all(c["timeouts"] == 0 for c in link.values())
+    for counters in link.values():
+        assert counters["timeouts"] <= counters["retries"], link
+        damage = ("checksum_errors", "malformed_replies", "damaged_requests", "refused")
+        assert all(counters[k] == 0 for k in damage), link
     print(
         "\nemulated reach:",
         json.dumps(
