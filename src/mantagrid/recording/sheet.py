@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from mantagrid.errors import RunFolderError
 from mantagrid.events import Event
-from mantagrid.recording.plain import one_line, run_path
+from mantagrid.recording.plain import one_line, run_path, write_atomic
 from mantagrid.recording.recorder import StepRecord
 from mantagrid.recording.trajectory import DEFAULT_FLUSH_INTERVAL_S, Clock, check_flush_interval
 
@@ -60,15 +60,6 @@ def default_every(n_vertices: int, control_period_s: float) -> int:
 
 
 VertexSource = Callable[[], ArrayLike]
-
-
-def _write_atomic_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    except OSError as err:
-        raise RunFolderError(f"cannot write {path}: {err.strerror or err}") from None
 
 
 class SheetRecorder:
@@ -150,7 +141,7 @@ class SheetRecorder:
             raise RunFolderError(f"sheet faces name vertices outside 0..{n_vertices - 1}")
         buffer = io.BytesIO()
         np.save(buffer, self._faces)
-        _write_atomic_bytes(self.directory / FACES_FILE, buffer.getvalue())
+        write_atomic(self.directory / FACES_FILE, buffer.getvalue())
 
     def flush(self) -> None:
         """Write the buffered meshes as a new part now (nothing if none are buffered)."""
@@ -164,7 +155,7 @@ class SheetRecorder:
             time_s=np.asarray(self._times, dtype=np.float64),
             vertices=np.stack(self._frames),
         )
-        _write_atomic_bytes(self.directory / f"part-{self._n_parts:05d}.npz", buffer.getvalue())
+        write_atomic(self.directory / f"part-{self._n_parts:05d}.npz", buffer.getvalue())
         self.last_write_s = max(0.0, self._clock() - start)
         self._n_parts += 1
         self._times = []
