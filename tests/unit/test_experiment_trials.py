@@ -62,3 +62,30 @@ def test_directional_quick_rows_are_not_taken_for_full_ones() -> None:
     for trial in quick:
         assert trial.params["cycles"] != full[trial.key].params["cycles"]
         assert trial.definition != full[trial.key].definition
+
+
+@pytest.mark.sim
+def test_surface_validation_on_a_fabric_config_keeps_its_fabric_rows_apart(tmp_path: Path) -> None:
+    """``surface validate --fabric-config FILE``: the fabric trials carry the file's whole
+    config and its hash (key and definition) and the draped sheet's tuning hash; the surface
+    trials are the same as on the default sheet (their rows are shared)."""
+    from mantagrid.experiments.surface_validation import EXPERIMENT
+    from mantagrid.experiments.trials import sheet_of, tuning_digest
+
+    path = tmp_path / "fitted.yaml"
+    path.write_text(yaml.safe_dump({"fabric": {"kind": "draped", "slack_ratio": 1.3}}))
+    plain = {t.key: t for t in EXPERIMENT.trials(ExperimentOptions(quick=True))}
+    on_file = EXPERIMENT.trials(ExperimentOptions(quick=True, fabric_config=path))
+    assert len(on_file) == len(plain)
+    for trial in on_file:
+        if trial.params["backend"] == "surface":
+            assert trial == plain[trial.key]
+            continue
+        assert trial.key.startswith("fabric-cfg-") and trial.key not in plain
+        assert trial.params["fabric_config"]["fabric"]["slack_ratio"] == 1.3
+        assert sheet_of(trial.params) == "draped"
+        assert trial.definition.endswith(tuning_digest(trial.params))
+        assert trial_backend_options(trial)["config"] == trial.params["fabric_config"]
+    assert EXPERIMENT.command(ExperimentOptions(quick=True, fabric_config=path)) == (
+        f"mantagrid surface validate --quick --fabric-config {path}"
+    )

@@ -20,6 +20,7 @@ import typer
 from mantagrid.commands.common import (
     AddressOption,
     ExecutorOption,
+    FabricConfigOption,
     GridOption,
     JsonOption,
     print_json,
@@ -116,6 +117,7 @@ def validate(
     fabric: Annotated[
         str, typer.Option("--fabric", help="the fabric backend's sheet: taut or draped")
     ] = "taut",
+    fabric_config: FabricConfigOption = None,
     no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
 ) -> None:
     """Run the same scenarios on the fabric and the surface backends and compare them."""
@@ -132,6 +134,7 @@ def validate(
         jobs=jobs,
         show_progress=not no_progress,
         fabric=fabric,
+        fabric_config=fabric_config,
     )
 
 

@@ -7,7 +7,7 @@ from typing import Any
 
 from mantagrid.experiments.interference.scenarios import SCENARIOS, STRATEGY_CHOICES, definition
 from mantagrid.experiments.options import DEFAULT_FABRIC, ExperimentOptions
-from mantagrid.experiments.trials import Trial, platform_fingerprint
+from mantagrid.experiments.trials import Trial, config_digest, platform_fingerprint, tuning_digest
 
 NAME = "surface-validation"
 GRID = "2x2"
@@ -58,22 +58,31 @@ def cases(options: ExperimentOptions) -> list[tuple[str, dict[str, Any]]]:
 def validation_trials(options: ExperimentOptions) -> list[Trial]:
     """Every case on both backends (the fabric with the ``--fabric`` sheet); a row made on
     other physics (another sheet, other defaults) runs again."""
-    sheet = {} if options.fabric == DEFAULT_FABRIC else {"fabric": options.fabric}
-    physics = {backend: platform_fingerprint(backend, options.fabric) for backend in BACKENDS}
+    sheet, label, physics = _fabric_side(options)
     trials = []
     for case, params in cases(options):
         for backend in BACKENDS:
             extra = sheet if backend == "fabric" else {}
-            label = "-".join([backend, *extra.values()])
-            trials.append(
-                Trial(
-                    f"{label}-{case}",
-                    {**params, "case": case, "backend": backend, **extra},
-                    0,
-                    "+".join(p for p in (_definition(params), physics[backend]) if p),
-                )
-            )
+            prefix = label if backend == "fabric" else backend
+            full = {**params, "case": case, "backend": backend, **extra}
+            parts = (_definition(params), physics[backend], tuning_digest(full))
+            trials.append(Trial(f"{prefix}-{case}", full, 0, "+".join(p for p in parts if p)))
     return trials
+
+
+def _fabric_side(options: ExperimentOptions) -> tuple[dict[str, Any], str, dict[str, str]]:
+    """The fabric trials' extra params (the ``--fabric`` sheet or the ``--fabric-config``
+    file's whole config), their key prefix, and each backend's physics fingerprint."""
+    physics = {backend: platform_fingerprint(backend, options.fabric) for backend in BACKENDS}
+    if options.fabric_config is not None:
+        from mantagrid.platform.fabric.config import load_config
+
+        data = load_config(options.fabric_config).model_dump(mode="json")
+        digest = config_digest(data)
+        return {"fabric_config": data}, f"fabric-cfg-{digest}", {**physics, "fabric": digest}
+    if options.fabric == DEFAULT_FABRIC:
+        return {}, "fabric", physics
+    return {"fabric": options.fabric}, f"fabric-{options.fabric}", physics
 
 
 def _definition(params: Mapping[str, Any]) -> str:

@@ -34,7 +34,10 @@ class SurfaceValidation:
     def command(self, options: ExperimentOptions) -> str:
         parts = ["mantagrid surface validate"]
         parts += ["--quick"] if options.quick else []
-        parts += [f"--fabric {options.fabric}"] if options.fabric != DEFAULT_FABRIC else []
+        if options.fabric_config is not None:
+            parts.append(f"--fabric-config {options.fabric_config}")
+        elif options.fabric != DEFAULT_FABRIC:
+            parts.append(f"--fabric {options.fabric}")
         return " ".join(parts)
 
     def trials(self, options: ExperimentOptions) -> list[Trial]:

@@ -11,14 +11,13 @@ from mantagrid.experiments.episodes import leg_summary, simulate_reach_sequence
 from mantagrid.experiments.interference.trial import run_trial as run_interference_trial
 from mantagrid.experiments.surface_validation.cases import GRID
 from mantagrid.experiments.target_reaching import EXPERIMENT as TARGET_REACHING
-from mantagrid.experiments.trials import Trial, trial_backend_options
+from mantagrid.experiments.trials import Trial, trial_backend_options, trial_reach_config
 from mantagrid.layout import Layout
-from mantagrid.runtime.reach import ReachConfig
 
 
 def _sheet(trial: Trial) -> dict[str, Any]:
-    """The fabric sheet the trial names (none: the default sheet)."""
-    return {"fabric": trial.params["fabric"]} if "fabric" in trial.params else {}
+    """The fabric sheet the trial names, or its whole fabric config (none: the default)."""
+    return {k: trial.params[k] for k in ("fabric", "fabric_config") if k in trial.params}
 
 
 def _run_passing(trial: Trial, runs_dir: Path) -> dict[str, Any]:
@@ -29,7 +28,7 @@ def _run_passing(trial: Trial, runs_dir: Path) -> dict[str, Any]:
         object_name=trial.params["object"],
         start=layout.module_center(0),
         targets=[layout.module_center(dst)],
-        config=ReachConfig(mode=trial.params["mode"]),
+        config=trial_reach_config(trial, mode=trial.params["mode"]),
         seed=trial.seed,
         runs_dir=runs_dir,
         name=f"surface-validation-{trial.key}",
