@@ -67,6 +67,10 @@ class InfeasiblePlanError(PlanningError):
     """No conflict-free plan exists (or none was found within the search limits)."""
 
 
+class RouteBlockedError(PlanningError):
+    """No module route avoids the dead actuators (the message names them)."""
+
+
 class ControlError(MantagridError):
     """A controller was configured or used wrongly (bad gains, a point outside its module)."""
 

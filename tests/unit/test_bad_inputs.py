@@ -702,6 +702,17 @@ CASES: tuple[Case, ...] = (
         {"traffic.pcapng": CAPTURE},
         "the real Motive capture, wrong ports",
     ),
+    # ---------------------------------------------------------------- dead actuators
+    Case(
+        "dead-actuator-unknown",
+        (*REACH_MOCK, "--dead-actuators", "A4,A99"),
+        "actuator A99 does not exist: a 2x2 grid has actuators A0..A8",
+    ),
+    Case(
+        "dead-actuator-not-an-id",
+        (*REACH_MOCK, "--dead-actuators", "left"),
+        "bad actuator 'left'",
+    ),
 )
 
 

@@ -25,6 +25,7 @@ RANKS = {
     "mantagrid.cloth": 2,
     "mantagrid.objects": 1,
     "mantagrid.control": 2,
+    "mantagrid.dead_actuators": 2,
     "mantagrid.planning": 2,
     "mantagrid.surface": 2,
     "mantagrid.mocap.natnet": 3,

@@ -50,9 +50,21 @@ FabricOption = Annotated[
 ]
 
 
-def backend_options(config: Any = None, fabric: str | None = None) -> dict[str, Any]:
+DeadActuatorsOption = Annotated[
+    str | None,
+    typer.Option(
+        "--dead-actuators",
+        help="actuators that no longer move, e.g. A4,A11 (stuck at rest): routes avoid them",
+    ),
+]
+
+
+def backend_options(
+    config: Any = None, fabric: str | None = None, dead_actuators: str | None = None
+) -> dict[str, Any]:
     """The options a command passes to its backend (only those given)."""
-    return {k: v for k, v in (("config", config), ("fabric", fabric)) if v is not None}
+    given = (("config", config), ("fabric", fabric), ("dead_actuators", dead_actuators))
+    return {k: v for k, v in given if v is not None}
 
 
 def print_json(payload: Any) -> None:

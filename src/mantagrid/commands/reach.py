@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from mantagrid.commands.common import (
+    DeadActuatorsOption,
     FabricOption,
     GridOption,
     JsonOption,
@@ -72,6 +73,7 @@ def _run(
     name: str,
     default_target: bool,
     view: ViewArgs | None = None,
+    dead_actuators: str | None = None,
 ) -> None:
     from mantagrid.layout import Layout
     from mantagrid.objects import resolve_object
@@ -92,7 +94,7 @@ def _run(
         "success": {"threshold_m": threshold_m},
     }
     tuned_reach_config(None, **requested)  # bad input fails before a backend is built
-    platform = create_platform(backend, layout, backend_options(config, fabric))
+    platform = create_platform(backend, layout, backend_options(config, fabric, dead_actuators))
     with platform, contextlib.ExitStack() as stack:
         routes: dict[str, tuple[int, ...]] = {}
         if view is not None:
@@ -158,6 +160,7 @@ def _report(result: ReachResult, run_dir: Path) -> dict[str, Any]:
         "transfers": result.transfers,
         "retries": result.retries,
         "outcome": result.outcome,
+        "reason": result.reason,
         "run_dir": str(run_dir),
     }
 
@@ -171,6 +174,8 @@ def _echo_result(result: ReachResult, run_dir: Path) -> None:
         f"final error {error} after {result.time_s:.1f} s simulated, "
         f"{result.transfers} transfer(s), {result.retries} retry(ies)"
     )
+    if result.reason:
+        typer.echo(f"why: {result.reason}")
     typer.echo(f"run folder: {run_dir}")
 
 
@@ -215,6 +220,7 @@ def _register_reach(app: typer.Typer) -> None:
         backend: BackendOption = "fabric",
         config: ConfigOption = None,
         fabric: FabricOption = None,
+        dead_actuators: DeadActuatorsOption = None,
         view: ViewOption = False,
         host: HostOption = "127.0.0.1",
         port: PortOption = 8080,
@@ -237,6 +243,7 @@ def _register_reach(app: typer.Typer) -> None:
             backend=backend,
             config=config,
             fabric=fabric,
+            dead_actuators=dead_actuators,
             name="reach",
             default_target=False,
             view=ViewArgs.from_options(view, host, port, speed),
@@ -254,6 +261,7 @@ def _register_demo(app: typer.Typer) -> None:
         video: VideoOption = False,
         as_json: JsonOption = False,
         fabric: FabricOption = None,
+        dead_actuators: DeadActuatorsOption = None,
         view: ViewOption = False,
         host: HostOption = "127.0.0.1",
         port: PortOption = 8080,
@@ -280,6 +288,7 @@ def _register_demo(app: typer.Typer) -> None:
             backend="fabric",
             config=None,
             fabric=fabric,
+            dead_actuators=dead_actuators,
             name="demo",
             default_target=True,
             view=ViewArgs.from_options(view, host, port, speed),

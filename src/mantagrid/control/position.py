@@ -147,6 +147,9 @@ class PositionController:
     stroke_m: tuple[float, float] = (-0.2, 0.2)
     z0_m: float = Z0_M
     seed: int = 0
+    stuck_m: Mapping[int, float] = field(default_factory=dict)
+    """Dead actuators (any of the layout's) and the height each is stuck at: the plane is
+    fitted through a dead corner of this module and the live corners follow it."""
 
     def __post_init__(self) -> None:
         self.layout.module_rc(self.module)  # raises for an unknown module
@@ -162,6 +165,14 @@ class PositionController:
         )
         self._rng = np.random.default_rng(self.seed)
         self._axes = (_AxisState(), _AxisState())
+        dead = [i for i, a in enumerate(self.actuators) if a in self.stuck_m]
+        if len(dead) > 1:
+            names = ", ".join(f"A{self.actuators[i]}" for i in dead)
+            raise ControlError(
+                f"M{self.module} cannot be positioned: its corners {names} are dead (a plane "
+                "of any tilt needs three live corners and at most one fixed one)"
+            )
+        self._dead_corner: int | None = dead[0] if dead else None
 
     def reset(self) -> None:
         """Forget the integral and derivative state (for instance after a hand-over)."""
@@ -211,15 +222,25 @@ class PositionController:
             thetas.append(-output)
         return thetas[0], thetas[1], saturated
 
+    def plane_commands(self, theta_zx: float, theta_zy: float) -> NDArray[np.float64]:
+        """The corners' commands for a tilt: the paper's plane (eq. 3), or with a dead
+        corner the plane of the same normal through that corner's stuck height."""
+        raw = tilt_commands(theta_zx, theta_zy, self.corners_xy, self.z0_m)
+        if self._dead_corner is not None:
+            raw = raw + (self.stuck_m[self.actuators[self._dead_corner]] - raw[self._dead_corner])
+        return raw
+
     def step(
         self, position_xy: tuple[float, float], target_xy: tuple[float, float]
     ) -> PositionStep:
         """One control step: PID → tilt → plane → dithered, clipped commands."""
         theta_zx, theta_zy, saturated = self.tilt(position_xy, target_xy)
-        raw = tilt_commands(theta_zx, theta_zy, self.corners_xy, self.z0_m)
+        raw = self.plane_commands(theta_zx, theta_zy)
         noise = self.gains.dither_m * self._rng.uniform(-1.0, 1.0, size=raw.shape)
         low, high = self.stroke_m
         commands = np.clip(raw + noise, low, high)
+        if self._dead_corner is not None:
+            commands[self._dead_corner] = raw[self._dead_corner]  # it does not move anyway
         return PositionStep(
             commands={a: float(c) for a, c in zip(self.actuators, commands, strict=True)},
             theta_zx=theta_zx,

@@ -7,9 +7,12 @@ way. The multi-object planner answers the same question for many objects at once
 
 from __future__ import annotations
 
+import itertools
+from collections import deque
 from typing import Literal, Protocol
 
-from mantagrid.errors import LayoutError
+from mantagrid.dead_actuators import DeadActuators, actuator_names
+from mantagrid.errors import LayoutError, RouteBlockedError
 from mantagrid.layout import Layout
 
 AxisOrder = Literal["cols-first", "rows-first"]
@@ -70,3 +73,43 @@ class ManhattanRouter:
 
     def route(self, layout: Layout, start: int, target: int) -> list[int]:
         return manhattan_route(layout, start, target, self.order)
+
+
+class AvoidingRouter:
+    """Shortest routes that use only the passes the dead actuators leave possible.
+
+    A hop ``src -> dst`` is allowed when no actuator that pass raises or lowers is dead
+    (:meth:`~mantagrid.dead_actuators.DeadActuators.pass_blockers`). Among the shortest
+    allowed routes it returns the Manhattan route (``order``) when that one is allowed, so
+    with no dead actuator it is exactly :class:`ManhattanRouter`. Raises
+    :class:`~mantagrid.errors.RouteBlockedError` naming the dead actuators when no route is
+    left.
+    """
+
+    def __init__(self, dead: DeadActuators, order: AxisOrder = "cols-first") -> None:
+        self.dead = dead
+        self.order: AxisOrder = order
+
+    def route(self, layout: Layout, start: int, target: int) -> list[int]:
+        manhattan = manhattan_route(layout, start, target, self.order)
+        if all(self.dead.can_pass(a, b) for a, b in itertools.pairwise(manhattan)):
+            return manhattan
+        previous: dict[int, int | None] = {start: None}
+        frontier = deque([start])
+        while frontier:
+            module = frontier.popleft()
+            if module == target:
+                break
+            for neighbour in layout.edge_neighbours(module):
+                if neighbour not in previous and self.dead.can_pass(module, neighbour):
+                    previous[neighbour] = module
+                    frontier.append(neighbour)
+        if target not in previous:
+            raise RouteBlockedError(
+                f"no route from M{start} to M{target}: every one needs a pass that moves a "
+                f"dead actuator ({actuator_names(self.dead.ids)})"
+            )
+        route = [target]
+        while (back := previous[route[-1]]) is not None:
+            route.append(back)
+        return route[::-1]

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any
@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from mantagrid.dead_actuators import DeadActuators
 from mantagrid.errors import PlatformError, SceneError
 from mantagrid.events import Event
 from mantagrid.layout import Layout
@@ -187,6 +188,8 @@ class Platform(ABC):
         self.control_period_s = control_period_s
         self._closed = False
         self._scene: Scene | None = None
+        self._dead = DeadActuators(layout)
+        self._last_applied = np.zeros(layout.n_actuators)
 
     # ------------------------------------------------------------------ public contract
     @property
@@ -201,12 +204,34 @@ class Platform(ABC):
     def scene(self) -> Scene | None:
         return self._scene
 
+    @property
+    def dead_actuators(self) -> DeadActuators:
+        """The actuators that no longer move and where each is stuck (none by default)."""
+        return self._dead
+
+    def mark_dead(
+        self, actuators: Iterable[int], stuck_m: Mapping[int, float] | None = None
+    ) -> DeadActuators:
+        """Mark ``actuators`` dead: from now on each holds its stuck height (``stuck_m``,
+        default the height last commanded, rest before any command) whatever is commanded,
+        as a failed stepper does. Controllers read :attr:`dead_actuators` to plan around."""
+        last = self._last_applied
+        stuck = dict(self._dead.stuck_m)
+        for actuator in actuators:
+            self.layout.actuator_rc(actuator)  # raises for an unknown actuator
+            given = None if stuck_m is None else stuck_m.get(actuator)
+            height = float(last[actuator]) if given is None else float(given)
+            stuck[actuator] = min(self.limits.upper_m, max(self.limits.lower_m, height))
+        self._dead = DeadActuators(self.layout, stuck)
+        return self._dead
+
     def reset(self, scene: Scene) -> Observation:
         """Set up ``scene`` on a level surface and return the first observation."""
         self._check_open()
         scene.validate_for(self.layout)
         observation = self._reset(scene)
         self._scene = scene
+        self._last_applied = np.zeros(self.n_actuators)
         return observation
 
     def apply(self, commands: ArrayLike) -> Observation:
@@ -216,6 +241,12 @@ class Platform(ABC):
             raise PlatformError("apply() before reset(): reset the platform to a scene first")
         requested = self.check_commands(commands)
         applied = np.clip(requested, self.limits.lower_m, self.limits.upper_m)
+        if self._dead:
+            ids = list(self._dead.ids)
+            applied[ids] = [self._dead.stuck_m[a] for a in ids]
+            requested = requested.copy()
+            requested[ids] = applied[ids]  # not a clamp: the actuator is dead
+        self._last_applied = applied
         observation = self._apply(applied)
         clamped = np.flatnonzero(applied != requested)
         if clamped.size:
@@ -281,7 +312,7 @@ class Platform(ABC):
 
     def describe(self) -> dict[str, Any]:
         """Backend settings for a run folder's resolved config."""
-        return {
+        info: dict[str, Any] = {
             "backend": type(self).__name__,
             "grid": self.layout.grid,
             "pitch_m": self.layout.pitch_m,
@@ -292,6 +323,9 @@ class Platform(ABC):
                 "rest_height_m": self.limits.rest_height_m,
             },
         }
+        if self._dead:
+            info["dead_actuators"] = {f"A{a}": h for a, h in sorted(self._dead.stuck_m.items())}
+        return info
 
     # ------------------------------------------------------------------ for subclasses
     def _check_open(self) -> None:

@@ -76,8 +76,22 @@ def _factory(name: str) -> BackendFactory:
 def create_platform(
     name: str, layout: Layout, options: Mapping[str, Any] | None = None
 ) -> Platform:
-    """Build the backend called ``name`` for ``layout``."""
-    return _factory(name)(layout, options or {})
+    """Build the backend called ``name`` for ``layout``.
+
+    Every backend takes the option ``dead_actuators`` (``"A4,A11"`` or a list of ids): those
+    actuators are dead from the start, stuck at rest (:meth:`Platform.mark_dead`)."""
+    options = dict(options or {})
+    dead = options.pop("dead_actuators", None)
+    ids: tuple[int, ...] = ()
+    if dead is not None:
+        from mantagrid.dead_actuators import parse_actuators
+
+        text = dead if isinstance(dead, str) else ",".join(str(a) for a in dead)
+        ids = parse_actuators(text, layout)  # bad input fails before a backend is built
+    platform = _factory(name)(layout, options)
+    if ids:
+        platform.mark_dead(ids)
+    return platform
 
 
 def _only(name: str, options: Mapping[str, Any], allowed: tuple[str, ...] = ()) -> None:

@@ -84,6 +84,7 @@ def _program(
         stroke_m=(platform.limits.lower_m, platform.limits.upper_m),
         router=router,
         seed=seed,
+        dead=platform.dead_actuators,
     )
 
 

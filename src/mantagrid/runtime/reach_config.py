@@ -28,6 +28,7 @@ Outcome = Literal[
     "timeout",
     "retries_exhausted",
     "replans_exhausted",
+    "actuator_dead",
     "plan_failed",
     "displaced",
     "parked",
@@ -169,6 +170,8 @@ class ReachResult:
     replans: int
     start: tuple[float, float]
     target: tuple[float, float]
+    reason: str = ""
+    """Why it failed, in words (the ``failed`` event's message); empty on success."""
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -184,4 +187,5 @@ class ReachResult:
             "start": list(self.start),
             "target": list(self.target),
             "final_position": None if self.final_position is None else list(self.final_position),
+            "reason": self.reason,
         }

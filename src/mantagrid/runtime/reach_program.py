@@ -27,7 +27,13 @@ Phases (each logged as an event):
 
 Failures are outcomes, not exceptions: ``lost`` (off the platform), ``stale_tracking``
 (no valid pose for ``stale_wait_s`` while the surface is held level), ``timeout``,
-``retries_exhausted`` and ``replans_exhausted``.
+``retries_exhausted``, ``replans_exhausted`` and ``actuator_dead`` (dead actuators leave no
+route to the target module, or leave it unable to position: the event names them).
+
+Dead actuators (:class:`~mantagrid.dead_actuators.DeadActuators`, the platform's): the
+route avoids every pass that would move one (:class:`~mantagrid.planning.routes.AvoidingRouter`),
+the position controllers fit their plane through a dead corner, and every request holds a
+dead actuator at its stuck height.
 """
 
 from __future__ import annotations
@@ -45,9 +51,11 @@ from mantagrid.control.passing import (
     retry_schedules,
 )
 from mantagrid.control.position import PositionController
+from mantagrid.dead_actuators import DeadActuators, actuator_names
+from mantagrid.errors import RouteBlockedError
 from mantagrid.events import Event
 from mantagrid.layout import Layout
-from mantagrid.planning.routes import ManhattanRouter, ModuleRouter
+from mantagrid.planning.routes import AvoidingRouter, ManhattanRouter, ModuleRouter
 from mantagrid.platform.base import Observation
 from mantagrid.runtime.programs import request
 from mantagrid.runtime.reach_config import (
@@ -83,13 +91,16 @@ class ReachProgram:
         stroke_m: tuple[float, float] = (-0.2, 0.2),
         router: ModuleRouter | None = None,
         seed: int = 0,
+        dead: DeadActuators | None = None,
     ) -> None:
         self.layout = layout
         self.task = task
         self.config = config or ReachConfig()
         self.period_s = period_s
         self.stroke_m = stroke_m
-        self.router: ModuleRouter = router or ManhattanRouter()
+        self.dead = dead or DeadActuators(layout)
+        default_router = AvoidingRouter(self.dead) if self.dead else ManhattanRouter()
+        self.router: ModuleRouter = router or default_router
         self.seed = seed
         self.name = task.obj.name
         self.target_module = layout.module_of(*task.target)  # raises outside the workspace
@@ -120,10 +131,15 @@ class ReachProgram:
                 period_s=self.period_s,
                 stroke_m=self.stroke_m,
                 seed=self.seed * 1000 + module,
+                stuck_m=self.dead.stuck_m,
             )
         return self._controllers[module]
 
     def _request(self, phase: str, heights: Mapping[int, float]) -> ActuatorRequest:
+        if self.dead:
+            heights = {
+                a: self.dead.stuck_m.get(a, h) for a, h in heights.items()
+            }  # a dead actuator is where it is stuck, whatever a phase would like
         return request(self.name, phase, heights, self.visited[-1] if self.visited else 0)
 
     def _xy(self) -> tuple[float, float]:
@@ -334,6 +350,7 @@ class ReachProgram:
             period_s=self.period_s,
             stroke_m=self.stroke_m,
             seed=self.seed * 1000 + dst + 500,
+            stuck_m=self.dead.stuck_m,
         )
         elapsed = 0.0
         while elapsed < cfg.catch_time_s and self._speed() > cfg.brake_until_mps:
@@ -433,10 +450,28 @@ class ReachProgram:
             settled_for = settled_for + self.period_s if self._settled_at_target() else 0.0
         return True
 
+    def _dead_end(self, message: str) -> _Finished:
+        self._event("failed", message, outcome="actuator_dead", actuators=list(self.dead.ids))
+        return _Finished("actuator_dead")
+
+    def _route(self, module: int) -> list[int]:
+        """The route from ``module``; an ``actuator_dead`` end when the dead actuators leave
+        none, or leave the target module unable to position."""
+        target = self.target_module
+        if not self.dead.can_position(target):
+            raise self._dead_end(
+                f"M{target} cannot position {self.name}: its corners "
+                f"{actuator_names(self.dead.corners(target))} are dead"
+            )
+        try:
+            return self.router.route(self.layout, module, target)
+        except RouteBlockedError as err:
+            raise self._dead_end(str(err)) from None
+
     def _reach(self) -> Generator[ActuatorRequest, Observation, None]:
         while True:
             module = self._module_now()
-            route = self.router.route(self.layout, module, self.target_module)
+            route = self._route(module)
             self._event(
                 "route",
                 "route " + " -> ".join(f"M{m}" for m in route),
@@ -496,4 +531,7 @@ class ReachProgram:
             replans=self.replans,
             start=self.task.start,
             target=self.task.target,
+            reason=next((e.message for e in reversed(self.events) if e.kind == "failed"), "")
+            if outcome != "reached"
+            else "",
         )

@@ -1,0 +1,49 @@
+"""A reach task on a 3x3 surface platform with a dead shared actuator: the route goes round
+the modules it can no longer pass through and the object still arrives; a target those
+modules hold ends at once with the outcome naming the actuator."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("mujoco")
+
+from mantagrid.layout import Layout
+from mantagrid.objects import get_object
+from mantagrid.platform.registry import create_platform
+from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+
+pytestmark = pytest.mark.sim
+
+LAYOUT = Layout.from_grid("3x3")
+BLOCKED = {0, 1, 3, 4}
+"""The modules A5 is a corner of: no pass into or out of them moves only live actuators."""
+
+
+def test_a_reach_routes_round_a_dead_shared_actuator_and_arrives() -> None:
+    target = (-0.45, -0.45)  # in M6; the Manhattan route M2 M1 M0 M3 M6 needs A5
+    with create_platform("surface", LAYOUT, {"dead_actuators": "A5"}) as platform:
+        task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), target)
+        result = run_reach(platform, task, ReachConfig(mode="closed-loop"))
+        assert platform.actuator_heights()[5] == pytest.approx(0.0, abs=1e-9)
+    assert result.success, (result.outcome, result.reason)
+    assert result.modules_visited == [2, 5, 8, 7, 6]
+    assert not BLOCKED & set(result.modules_visited)
+    assert result.final_error_m is not None and result.final_error_m < 0.03
+
+
+def test_a_target_behind_the_dead_actuator_ends_at_once_naming_it() -> None:
+    with create_platform("surface", LAYOUT, {"dead_actuators": [5]}) as platform:
+        task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), (0.05, 0.05))  # M4
+        result = run_reach(platform, task, ReachConfig(mode="closed-loop"))
+    assert not result.success and result.outcome == "actuator_dead"
+    assert "A5" in result.reason and "M4" in result.reason
+    assert result.transfers == 0 and result.time_s < 0.5
+
+
+def test_a_module_with_two_dead_corners_cannot_position() -> None:
+    with create_platform("surface", LAYOUT, {"dead_actuators": "A6,A7"}) as platform:
+        task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), (0.5, 0.4))  # M2 itself
+        result = run_reach(platform, task, ReachConfig(mode="closed-loop"))
+    assert result.outcome == "actuator_dead"
+    assert "A6, A7" in result.reason and "M2" in result.reason
