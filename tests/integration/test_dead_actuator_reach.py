@@ -47,3 +47,20 @@ def test_a_module_with_two_dead_corners_cannot_position() -> None:
         result = run_reach(platform, task, ReachConfig(mode="closed-loop"))
     assert result.outcome == "actuator_dead"
     assert "A6, A7" in result.reason and "M2" in result.reason
+
+
+def test_two_objects_in_parallel_keep_to_the_corridor_a_dead_actuator_leaves() -> None:
+    from mantagrid.objects import with_name
+    from mantagrid.runtime.parallel import ObjectTask, run_parallel
+
+    sphere = get_object("sphere")
+    tasks = [
+        ObjectTask(with_name(sphere, "a"), LAYOUT.module_center(5), LAYOUT.module_center(6)),
+        ObjectTask(with_name(sphere, "b"), LAYOUT.module_center(2), LAYOUT.module_center(8)),
+    ]
+    with create_platform("surface", LAYOUT, {"dead_actuators": "A5"}) as platform:
+        result = run_parallel(platform, tasks, ReachConfig(mode="closed-loop"))
+    for name, one in result.results.items():
+        assert one.success, (name, one.outcome, one.reason)
+        assert not BLOCKED & set(one.modules_visited), (name, one.modules_visited)
+    assert all(not BLOCKED & set(p) for plan in result.plans for p in plan.paths.values())

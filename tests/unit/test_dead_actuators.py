@@ -137,3 +137,20 @@ def test_a_dead_actuator_holds_its_height_whatever_is_commanded() -> None:
         assert not [e for e in obs.events if e.kind == "command_clamped"]
         assert platform.describe()["dead_actuators"] == {"A4": 0.05}
         assert math.isfinite(obs.time_s)
+
+
+def test_the_multi_object_planner_never_uses_a_pass_that_moves_a_dead_actuator() -> None:
+    from mantagrid.planning import PlanTask, plan
+
+    faults = DeadActuators.at_rest(GRID, [5])
+    # along the corridor M2 M5 M8 M7 M6 that A5 leaves, one behind the other
+    tasks = [PlanTask("a", 5, 6), PlanTask("b", 2, 8)]
+    result = plan(GRID, tasks, dead=faults)
+    for path in result.paths.values():
+        for src, dst in itertools.pairwise(path):
+            assert src == dst or faults.can_pass(src, dst)
+        assert not {0, 1, 3, 4} & set(path)
+    with pytest.raises(RouteBlockedError, match=r"'a'.*A5"):
+        plan(GRID, [PlanTask("a", 2, 4)], dead=faults)
+    free = plan(GRID, tasks)  # with every actuator alive, a's shortest path is through M4
+    assert {0, 1, 3, 4} & set(free.paths["a"])

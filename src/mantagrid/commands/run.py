@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from mantagrid.commands.common import (
+    DeadActuatorsOption,
     FabricOption,
     GridOption,
     JsonOption,
@@ -50,6 +51,7 @@ def register(app: typer.Typer) -> None:
         ] = "fabric",
         config: Annotated[Path | None, typer.Option("--config")] = None,
         fabric: FabricOption = None,
+        dead_actuators: DeadActuatorsOption = None,
         as_json: JsonOption = False,
         view: ViewOption = False,
         host: HostOption = "127.0.0.1",
@@ -73,7 +75,9 @@ def register(app: typer.Typer) -> None:
         tuned_reach_config(None, mode=mode, timeout_s=timeout_s)  # fails before a backend
         viewing = ViewArgs.from_options(view, host, port, speed)
         with (
-            create_platform(backend, layout, backend_options(config, fabric)) as platform,
+            create_platform(
+                backend, layout, backend_options(config, fabric, dead_actuators)
+            ) as platform,
             contextlib.ExitStack() as stack,
         ):
             targets = {t.name: t.target for t in object_tasks if not t.parked}

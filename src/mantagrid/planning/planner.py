@@ -29,6 +29,7 @@ import random
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from mantagrid.dead_actuators import DeadActuators
 from mantagrid.errors import InfeasiblePlanError, PlanningError
 from mantagrid.layout import Layout
 from mantagrid.planning.lacam import lacam
@@ -94,15 +95,18 @@ def plan(
     policy: SeparationPolicy | str = "same-module",
     *,
     limits: PlannerLimits | None = None,
+    dead: DeadActuators | None = None,
 ) -> Plan:
     """Plan every object of ``tasks`` to its target on ``layout`` under ``policy``.
 
     Raises :class:`~mantagrid.errors.PlanRequestError` for an ill-posed request and
     :class:`~mantagrid.errors.InfeasiblePlanError` when no plan exists or none was found
-    within ``limits``; both name the objects concerned.
+    within ``limits``; both name the objects concerned. With ``dead`` actuators no move
+    uses a pass that would move one (:class:`~mantagrid.errors.RouteBlockedError` when an
+    object is cut off from its target).
     """
     lim = limits if limits is not None else PlannerLimits()
-    problem = build_problem(layout, tasks, policy)
+    problem = build_problem(layout, tasks, policy, dead)
     paths, method = _prioritized_with_restarts(problem, lim)
     if paths is None:
         if not lim.use_fallback:

@@ -42,7 +42,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal, cast
 
-from mantagrid.errors import PlanRequestError
+from mantagrid.dead_actuators import DeadActuators, actuator_names
+from mantagrid.errors import PlanRequestError, RouteBlockedError
 from mantagrid.layout import Layout
 
 PolicyKind = Literal["same-module", "edge-adjacent", "diagonal"]
@@ -165,7 +166,11 @@ class GridGraph:
         return self.rows * self.cols
 
     @classmethod
-    def build(cls, rows: int, cols: int, policy: SeparationPolicy) -> GridGraph:
+    def build(
+        cls, rows: int, cols: int, policy: SeparationPolicy, dead: DeadActuators | None = None
+    ) -> GridGraph:
+        """The graph; with ``dead`` actuators, a move is left out when its pass would move
+        one of them (:meth:`~mantagrid.dead_actuators.DeadActuators.can_pass`)."""
         moves: list[tuple[int, ...]] = []
         zone: list[tuple[int, ...]] = []
         for c in range(rows * cols):
@@ -175,6 +180,8 @@ class GridGraph:
                 for dr, dk in ((-1, 0), (0, -1), (0, 1), (1, 0))
                 if 0 <= r + dr < rows and 0 <= k + dk < cols
             ]
+            if dead:
+                step = [v for v in step if dead.can_pass(c, v)]
             moves.append((c, *step))
             zone.append(
                 tuple(
@@ -228,14 +235,19 @@ def _pairs(pairs: Sequence[str]) -> str:
 
 
 def build_problem(
-    layout: Layout, tasks: Sequence[PlanTask], policy: SeparationPolicy | str = "same-module"
+    layout: Layout,
+    tasks: Sequence[PlanTask],
+    policy: SeparationPolicy | str = "same-module",
+    dead: DeadActuators | None = None,
 ) -> PlanProblem:
     """Check a request and precompute its graph; :class:`PlanRequestError` if ill-posed.
 
     Refused, with the objects named: duplicate names; more objects than modules; a start or
     target outside the grid; two starts in one module; two targets in one module; a target
     in a parked object's module; two objects whose start modules already break the policy at
-    step 0; an object that parked objects wall off from its target.
+    step 0; an object that parked objects wall off from its target; an object that ``dead``
+    actuators cut off from its target (:class:`~mantagrid.errors.RouteBlockedError`, the
+    actuators named).
     """
     pol = SeparationPolicy.parse(policy)
     items = tuple(tasks)
@@ -273,7 +285,7 @@ def build_problem(
     if on_parked:
         raise PlanRequestError("target in a parked module: " + _pairs(on_parked))
     _check_distinct(items, "target", "target")
-    graph = GridGraph.build(layout.rows, layout.cols, pol)
+    graph = GridGraph.build(layout.rows, layout.cols, pol, dead)
     _check_start_separation(items, graph, pol)
     problem = PlanProblem(
         layout=layout,
@@ -284,7 +296,30 @@ def build_problem(
         parked=tuple(i for i, t in enumerate(items) if t.parked),
     )
     _check_reachable(problem)
+    if dead:
+        _check_not_cut_off(problem, dead)
     return problem
+
+
+def _check_not_cut_off(problem: PlanProblem, dead: DeadActuators) -> None:
+    """Every moving object's target lies in its start's part of the graph the dead
+    actuators leave (moves are symmetric: a pass and its reverse move the same actuators)."""
+    graph = problem.graph
+    for i in problem.moving:
+        task = problem.tasks[i]
+        seen = {task.start}
+        queue = deque([task.start])
+        while queue:
+            for v in graph.moves[queue.popleft()]:
+                if v not in seen:
+                    seen.add(v)
+                    queue.append(v)
+        if task.target not in seen:
+            raise RouteBlockedError(
+                f"object {task.name!r} cannot reach its target M{task.target} from "
+                f"M{task.start}: every route needs a pass that moves a dead actuator "
+                f"({actuator_names(dead.ids)})"
+            )
 
 
 def _check_distinct(items: tuple[PlanTask, ...], attr: str, verb: str) -> None:

@@ -119,6 +119,7 @@ class FollowerProgram(ReachProgram):
                 period_s=self.period_s,
                 stroke_m=self.stroke_m,
                 seed=self.seed * 1000 + module + 700,
+                stuck_m=self.dead.stuck_m,
             )
         step = self._holders[module].step(self._xy(), target)
         yield from self._step("hold", step.commands)
@@ -326,7 +327,7 @@ class ParallelSupervisor:
         modules = {t.name: self._module(observation, t.name) for t in self.tasks}
         skip = self._drop_colocated(observation, modules) if replan else set()
         plan_tasks = self._plan_tasks(modules, skip)
-        the_plan = plan(self.layout, plan_tasks, self.policy)
+        the_plan = plan(self.layout, plan_tasks, self.policy, dead=self.platform.dead_actuators)
         self.plans.append(the_plan)
         self.clock = StepClock()
         self.programs = {}
@@ -343,6 +344,7 @@ class ParallelSupervisor:
                 period_s=self.platform.control_period_s,
                 stroke_m=(self.platform.limits.lower_m, self.platform.limits.upper_m),
                 seed=self.seed * 7919 + len(self.plans) * 101 + self.names.index(pt.name),
+                dead=self.platform.dead_actuators,
             )
         return dict(self.programs)
 
