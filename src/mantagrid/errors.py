@@ -92,7 +92,11 @@ class BoardDisconnectedError(BoardError):
 
 
 class StalledActuatorError(BoardError):
-    """An actuator's encoder does not follow its command."""
+    """An actuator's encoder does not follow its command (``actuators``: which)."""
+
+    def __init__(self, message: str, actuators: tuple[int, ...] = ()) -> None:
+        super().__init__(message)
+        self.actuators = actuators
 
 
 class HardwareConfigError(ConfigError):

@@ -362,6 +362,33 @@ def test_a_stalled_actuator_stops_all_and_can_be_cleared(tmp_path: Path, emulato
             assert abs(obs.actuator_heights[8]) < 0.002
 
 
+def test_a_stall_under_on_stall_degrade_marks_the_actuator_dead_and_goes_on(
+    tmp_path: Path, emulator: Path
+) -> None:
+    # the same stall (A8 above +0.08 m), with the platform YAML asking for degraded mode
+    with make_rig(tmp_path, emulator, stall={"A8": 0.28}, on_stall="degrade") as rig:
+        scene = rig.place()
+        with closing(rig.platform()) as platform:
+            platform.reset(scene)
+            up = platform.level()
+            up[8] = 0.15
+            observations = [platform.apply(up) for _ in range(40)]  # no raise
+            dead = [e for o in observations for e in o.events if e.kind == "actuator_dead"]
+            assert len(dead) == 1 and dead[0].data["actuators"] == [8]
+            stuck = platform.dead_actuators.stuck_m[8]
+            assert 0.05 < stuck < 0.1  # where it stalled, below the commanded 0.15
+            stalled = [e for e in platform.fault_log if e.kind == "actuator_stalled"]
+            assert stalled and stalled[0].data["degraded"]
+            # the other actuators still follow their commands; A8 is held where it stopped
+            down = np.full(platform.n_actuators, -0.05)
+            for _ in range(15):
+                obs = platform.apply(down)
+            assert obs.applied_commands[8] == pytest.approx(stuck)
+            assert obs.actuator_heights[8] == pytest.approx(stuck, abs=0.005)
+            others = np.delete(obs.actuator_heights, 8)
+            assert np.allclose(others, -0.05, atol=0.005)
+
+
 def test_damaged_and_truncated_frames_are_counted_and_survived(rig: Rig) -> None:
     scene = rig.place()
     with closing(rig.platform()) as platform:

@@ -64,3 +64,27 @@ def test_two_objects_in_parallel_keep_to_the_corridor_a_dead_actuator_leaves() -
         assert one.success, (name, one.outcome, one.reason)
         assert not BLOCKED & set(one.modules_visited), (name, one.modules_visited)
     assert all(not BLOCKED & set(p) for plan in result.plans for p in plan.paths.values())
+
+
+def test_an_actuator_that_dies_mid_run_sends_the_object_round_it() -> None:
+    """A4 (a corner of M0 and M3 only) dies while the sphere is still in M2: the planned
+    route M2 M1 M0 M3 M6 is given up for M2 M5 M8 M7 M6, and the sphere arrives."""
+    with create_platform("surface", LAYOUT) as platform:
+        killed: list[float] = []
+
+        class KillA4:
+            """A loop recorder that marks A4 dead after the first step."""
+
+            def record_step(self, step: object) -> None:
+                if not killed:
+                    killed.append(platform.mark_dead([4]).stuck_m[4])
+
+            def record_event(self, event: object, source: str | None) -> None:
+                return None
+
+        task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), (-0.45, -0.45))
+        result = run_reach(platform, task, ReachConfig(mode="closed-loop"), recorders=[KillA4()])
+    assert killed == [0.0]
+    assert result.success, (result.outcome, result.reason)
+    assert result.modules_visited[0] == 2 and result.modules_visited[-1] == 6
+    assert not {0, 3} & set(result.modules_visited), result.modules_visited

@@ -294,7 +294,8 @@ class ActuatorBus:
         )
         if stalled:
             raise StalledActuatorError(
-                f"actuator(s) {where}: the encoder did not follow the command (stall){tail}"
+                f"actuator(s) {where}: the encoder did not follow the command (stall){tail}",
+                tuple(stalled),
             )
         raise EncoderFaultError(f"actuator(s) {where}: encoder not answering or no magnet{tail}")
 

@@ -190,6 +190,7 @@ class Platform(ABC):
         self._scene: Scene | None = None
         self._dead = DeadActuators(layout)
         self._last_applied = np.zeros(layout.n_actuators)
+        self._newly_dead: dict[int, float] = {}
 
     # ------------------------------------------------------------------ public contract
     @property
@@ -214,7 +215,9 @@ class Platform(ABC):
     ) -> DeadActuators:
         """Mark ``actuators`` dead: from now on each holds its stuck height (``stuck_m``,
         default the height last commanded, rest before any command) whatever is commanded,
-        as a failed stepper does. Controllers read :attr:`dead_actuators` to plan around."""
+        as a failed stepper does. Controllers read :attr:`dead_actuators` to plan around; the
+        next observation carries an ``actuator_dead`` event naming them (a controller already
+        running learns of them there)."""
         last = self._last_applied
         stuck = dict(self._dead.stuck_m)
         for actuator in actuators:
@@ -222,6 +225,7 @@ class Platform(ABC):
             given = None if stuck_m is None else stuck_m.get(actuator)
             height = float(last[actuator]) if given is None else float(given)
             stuck[actuator] = min(self.limits.upper_m, max(self.limits.lower_m, height))
+            self._newly_dead[actuator] = stuck[actuator]
         self._dead = DeadActuators(self.layout, stuck)
         return self._dead
 
@@ -249,6 +253,8 @@ class Platform(ABC):
         self._last_applied = applied
         observation = self._apply(applied)
         clamped = np.flatnonzero(applied != requested)
+        if self._newly_dead:
+            observation = _with_event(observation, self._dead_event(observation.time_s))
         if clamped.size:
             event = Event(
                 time_s=observation.time_s,
@@ -261,14 +267,18 @@ class Platform(ABC):
                     "applied_m": applied[clamped].tolist(),
                 },
             )
-            observation = Observation(
-                time_s=observation.time_s,
-                objects=observation.objects,
-                actuator_heights=observation.actuator_heights,
-                applied_commands=observation.applied_commands,
-                events=(event, *observation.events),
-            )
+            observation = _with_event(observation, event)
         return observation
+
+    def _dead_event(self, time_s: float) -> Event:
+        newly, self._newly_dead = self._newly_dead, {}
+        names = ", ".join(f"A{a} (stuck at {h:+.3f} m)" for a, h in sorted(newly.items()))
+        return Event(
+            time_s=time_s,
+            kind="actuator_dead",
+            message=f"dead: {names}",
+            data={"actuators": sorted(newly), "stuck_m": {str(a): h for a, h in newly.items()}},
+        )
 
     def true_positions(self) -> dict[str, FloatArray]:
         """Ground-truth object positions (simulated backends); the rest raise."""
@@ -358,3 +368,14 @@ def commands_from_mapping(
         layout.actuator_xy(actuator)  # raises for an unknown actuator
         commands[actuator] = height
     return commands
+
+
+def _with_event(observation: Observation, event: Event) -> Observation:
+    """``observation`` with ``event`` first among its events."""
+    return Observation(
+        time_s=observation.time_s,
+        objects=observation.objects,
+        actuator_heights=observation.actuator_heights,
+        applied_commands=observation.applied_commands,
+        events=(event, *observation.events),
+    )

@@ -67,6 +67,10 @@ from mantagrid.runtime.reach_config import (
 )
 
 
+class _Reroute(Exception):
+    """Raised inside a program when an actuator died under it: plan again from here."""
+
+
 class _Finished(Exception):
     """Raised inside a program to end it with an outcome."""
 
@@ -99,8 +103,8 @@ class ReachProgram:
         self.period_s = period_s
         self.stroke_m = stroke_m
         self.dead = dead or DeadActuators(layout)
-        default_router = AvoidingRouter(self.dead) if self.dead else ManhattanRouter()
-        self.router: ModuleRouter = router or default_router
+        self._own_router = router is None
+        self.router: ModuleRouter = router or self._default_router()
         self.seed = seed
         self.name = task.obj.name
         self.target_module = layout.module_of(*task.target)  # raises outside the workspace
@@ -115,9 +119,27 @@ class ReachProgram:
         self._obs: Observation | None = None
         self._t0: float | None = None
         self._history: deque[tuple[float, float, float]] = deque(maxlen=3)
+        self._routing = False
+        """Inside the route-and-pass loop, where an actuator's death plans again."""
         self._controllers: dict[int, PositionController] = {}
 
     # ------------------------------------------------------------------ helpers
+    def _default_router(self) -> ModuleRouter:
+        return AvoidingRouter(self.dead) if self.dead else ManhattanRouter()
+
+    def _learn_dead(self, data: Mapping[str, Any]) -> bool:
+        """An ``actuator_dead`` event: take the new dead actuators in (the controllers are
+        rebuilt to fit their planes through the stuck corners); True if any was new."""
+        stuck = {int(a): float(h) for a, h in dict(data.get("stuck_m", {})).items()}
+        if all(self.dead.stuck_m.get(a) == h for a, h in stuck.items()):
+            return False  # known already (the platform's first observation names them too)
+        self.dead = DeadActuators(self.layout, {**self.dead.stuck_m, **stuck})
+        self._controllers.clear()
+        if self._own_router:
+            self.router = self._default_router()
+        self._event("replan", f"dead: {actuator_names(stuck)}; planning again from here")
+        return True
+
     def _event(self, kind: str, message: str, **data: Any) -> None:
         time_s = self._obs.time_s if self._obs is not None else 0.0
         self.events.append(Event(time_s, kind, message, data))
@@ -188,10 +210,13 @@ class ReachProgram:
         self._obs = obs
         if self._t0 is None:
             self._t0 = obs.time_s
+        reroute = False
         for event in obs.events:
             if event.kind in LOST_EVENTS and event.data.get("object") == self.name:
                 self._event("lost", event.message, platform_event=event.kind)
                 raise _Finished("lost")
+            if event.kind == "actuator_dead":
+                reroute = self._learn_dead(event.data) or reroute
         pose = obs.objects[self.name]
         if pose.valid:
             x, y = pose.xy
@@ -202,6 +227,8 @@ class ReachProgram:
         if obs.time_s - self._t0 > self.config.timeout_s:
             self._event("failed", f"timeout after {self.config.timeout_s:g} s", outcome="timeout")
             raise _Finished("timeout")
+        if reroute and self._routing:
+            raise _Reroute()
 
     # ------------------------------------------------------------------ phases
     def _position(
@@ -469,29 +496,30 @@ class ReachProgram:
             raise self._dead_end(str(err)) from None
 
     def _reach(self) -> Generator[ActuatorRequest, Observation, None]:
+        self._routing = True
         while True:
-            module = self._module_now()
-            route = self._route(module)
-            self._event(
-                "route",
-                "route " + " -> ".join(f"M{m}" for m in route),
-                modules=list(route),
-            )
-            replan = False
-            for src, dst in itertools.pairwise(route):
-                if self.config.centring.enabled:
-                    yield from self._centre(src)
-                module = yield from self._hop(src, dst)
-                if module != dst:
-                    replan = True
-                    break
-            if not replan and (yield from self._final_positioning()):
-                return
+            try:
+                if (yield from self._route_and_pass()):
+                    return
+            except _Reroute:
+                continue  # an actuator died: a new route from where the object is now
             self.replans += 1
             self._event("replan", f"{self.name} is in M{self._module_now()}; planning again")
             if self.replans > self.config.max_replans:
                 self._event("failed", "too many replans", outcome="replans_exhausted")
                 raise _Finished("replans_exhausted")
+
+    def _route_and_pass(self) -> Generator[ActuatorRequest, Observation, bool]:
+        """One route from here, hop by hop, then the final positioning; True when settled."""
+        route = self._route(self._module_now())
+        self._event("route", "route " + " -> ".join(f"M{m}" for m in route), modules=list(route))
+        for src, dst in itertools.pairwise(route):
+            if self.config.centring.enabled:
+                yield from self._centre(src)
+            module = yield from self._hop(src, dst)
+            if module != dst:
+                return False
+        return (yield from self._final_positioning())
 
     def run(self) -> ProgramGen:
         """The program: yields requests, receives observations, returns the result."""

@@ -83,6 +83,12 @@ class PlatformSettings(ConfigModel):
         description="reset: a tracked start further than this from the scene's start is "
         "reported (start_mismatch event)",
     )
+    on_stall: Literal["stop", "degrade"] = Field(
+        "stop",
+        description="a stalled actuator: stop everything and raise (stop), or mark it dead "
+        "where it stalled and go on without it (degrade: an actuator_dead event; the "
+        "controllers route round it)",
+    )
 
     def layout(self) -> Layout:
         """The grid this file describes (:class:`HardwareConfigError` if malformed)."""

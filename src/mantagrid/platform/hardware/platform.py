@@ -272,7 +272,7 @@ class HardwarePlatform(Platform):
         time_s = (self._periods + 1) * self.control_period_s
         try:
             started = self._clock()
-            result = bus.set_heights({a: float(applied[a]) for a in range(self.n_actuators)})
+            result = self._set_heights(bus, applied, time_s)
             sent = self._clock()
             late = self._pacer.wait()
             if late is not None:
@@ -288,7 +288,7 @@ class HardwarePlatform(Platform):
                 )
             reading = self._clock()
             states = bus.read_states()
-            bus.check_faults(states)
+            self._check_faults(bus, states, time_s)
             now = self._clock()
             poses = tracker.poses(now)
         except BaseException as exc:
@@ -459,6 +459,55 @@ class HardwarePlatform(Platform):
         if self._tracker is None:
             raise HardwareError("the hardware platform is not connected: reset() it first")
         return self._tracker
+
+    def _set_heights(self, bus: ActuatorBus, applied: FloatArray, time_s: float) -> Any:
+        """Send the heights; a stall the boards report on the way is degraded as in
+        :meth:`_check_faults` (then the heights go again, the dead at their stuck height)."""
+        try:
+            return bus.set_heights({a: float(applied[a]) for a in range(self.n_actuators)})
+        except StalledActuatorError as stall:
+            if not self._degrade(bus, stall, bus.read_states(), time_s):
+                raise
+        for actuator, height in self.dead_actuators.stuck_m.items():
+            applied[actuator] = height
+        return bus.set_heights({a: float(applied[a]) for a in range(self.n_actuators)})
+
+    def _check_faults(
+        self, bus: ActuatorBus, states: Mapping[int, ActuatorState], time_s: float
+    ) -> None:
+        """A latched fault raises (every board stopped), except a stall under
+        ``platform.on_stall: degrade`` (:meth:`_degrade`)."""
+        try:
+            bus.check_faults(states)
+        except StalledActuatorError as stall:
+            if not self._degrade(bus, stall, states, time_s):
+                raise
+
+    def _degrade(
+        self,
+        bus: ActuatorBus,
+        stall: StalledActuatorError,
+        states: Mapping[int, ActuatorState],
+        time_s: float,
+    ) -> bool:
+        """Under ``platform.on_stall: degrade``: mark the stalled actuators dead where they
+        stopped, clear the faults and enable the boards again; the run goes on (the next
+        observation's ``actuator_dead`` event tells the controllers). False otherwise."""
+        if self.config.platform.on_stall != "degrade" or not stall.actuators:
+            return False
+        heights = self._heights(states)
+        self.mark_dead(stall.actuators, {a: float(heights[a]) for a in stall.actuators})
+        self._fault(
+            Event(
+                time_s=time_s,
+                kind="actuator_stalled",
+                message=f"{stall} (platform.on_stall: degrade: marked dead, going on)",
+                data={"actuators": list(stall.actuators), "degraded": True},
+            )
+        )
+        bus.clear_faults()
+        bus.enable_all()
+        return True
 
     def _heights(self, states: Mapping[int, ActuatorState]) -> FloatArray:
         return np.array([states[a].height_m for a in range(self.n_actuators)], dtype=float)
