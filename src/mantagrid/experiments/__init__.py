@@ -29,6 +29,7 @@ EXPERIMENTS: dict[str, str] = {
     "fabric-response": "mantagrid.experiments.fabric:RESPONSE",
     "fabric-convergence": "mantagrid.experiments.fabric:CONVERGENCE",
     "passing-schedules": "mantagrid.experiments.schedules:EXPERIMENT",
+    "reach-suite": "mantagrid.experiments.reach_suite:EXPERIMENT",
 }
 
 
