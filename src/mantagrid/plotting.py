@@ -335,7 +335,11 @@ def _set_top_view_limits(
 
 
 def _top_view_legend(
-    ax: Any, items: _TopViewItems, colour: Mapping[str, Any], threshold_m: float | None
+    ax: Any,
+    items: _TopViewItems,
+    colour: Mapping[str, Any],
+    threshold_m: float | None,
+    dead: bool = False,
 ) -> None:
     """One line per track, then the marker kinds drawn; none if nothing is drawn."""
     from matplotlib.lines import Line2D
@@ -357,6 +361,10 @@ def _top_view_legend(
     if threshold_m is not None and items.targets:
         markers.append(
             Line2D([], [], color="0.3", linestyle=(0, (2, 2)), label=f"threshold {threshold_m:g} m")
+        )
+    if dead:
+        markers.append(
+            Line2D([], [], marker="x", mew=2.5, color="tab:red", ls="none", label="dead actuator")
         )
     if handles or markers:
         ax.legend(
@@ -380,13 +388,15 @@ def plot_top_view(
     threshold_m: float | None = None,
     title: str | None = None,
     fabric_margin_m: float = 0.1,
+    dead_actuators: Sequence[int] = (),
 ) -> Path:
     """Top view of the platform with object tracks; writes a PNG at 150 dpi.
 
     Platform axes (x right, y up, metres, equal aspect). ``tracks`` maps an object name to
     an array (N, 2) of xy. Starts (circles) and ends (crosses) default to the first and last
     finite point of each track; ``targets`` (stars) and, with ``threshold_m``, a circle of
-    that radius around each target are drawn in the object's colour. Returns the path.
+    that radius around each target are drawn in the object's colour; ``dead_actuators`` are
+    marked with a red cross. Returns the path.
     """
     _check_top_view_sizes(fabric_margin_m, threshold_m)
     items = _TopViewItems.build(tracks, starts, ends, targets)
@@ -395,11 +405,14 @@ def plot_top_view(
     ax = fig.add_subplot(1, 1, 1)
     _paper_style(ax)
     draw_layout(ax, layout, fabric_margin_m)
+    if dead_actuators:
+        xy = np.array([layout.actuator_xy(a) for a in dead_actuators])
+        ax.plot(xy[:, 0], xy[:, 1], "x", color="tab:red", ms=12, mew=2.5, zorder=4)
     _draw_items(ax, items, colour, threshold_m)
     _set_top_view_limits(ax, layout, fabric_margin_m, items, threshold_m)
     if title:
         ax.set_title(title, fontsize=10)
-    _top_view_legend(ax, items, colour, threshold_m)
+    _top_view_legend(ax, items, colour, threshold_m, bool(dead_actuators))
     fig.tight_layout()
     return _save(fig, path)
 

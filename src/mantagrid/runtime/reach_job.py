@@ -87,7 +87,12 @@ def run_reach_job(
         if options.figures:
             failed = draw_figures(
                 lambda: reach_figures(
-                    folder.path, platform.layout, result, options.config.threshold_m, sample
+                    folder.path,
+                    platform.layout,
+                    result,
+                    options.config.threshold_m,
+                    sample,
+                    platform.dead_actuators.ids,
                 ),
                 folder.path,
             )
@@ -98,7 +103,12 @@ def run_reach_job(
 
 
 def reach_figures(
-    run_dir: Path, layout: Layout, result: ReachResult, threshold_m: float, sample: StepSample
+    run_dir: Path,
+    layout: Layout,
+    result: ReachResult,
+    threshold_m: float,
+    sample: StepSample,
+    dead_actuators: tuple[int, ...] = (),
 ) -> None:
     """``trajectory.png`` (start, target, threshold circle) and ``actuators.png``, drawn from
     the run's step sample."""
@@ -113,6 +123,7 @@ def reach_figures(
         targets={name: result.target},
         threshold_m=threshold_m,
         title=f"{name}: {verdict}{error}, " + " -> ".join(f"M{m}" for m in result.modules_visited),
+        dead_actuators=dead_actuators,
     )
     plot_actuators(
         sample.times(),
