@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from mantagrid.drivers.board import BoardConnection, home_boards
-from mantagrid.drivers.bus import ActuatorBus, ActuatorState, StopReport
+from mantagrid.drivers.bus import ActuatorBus, ActuatorState, SetHeightsResult, StopReport
 from mantagrid.drivers.config import HardwareConfig
 from mantagrid.drivers.protocol import AxisFlag
 from mantagrid.errors import (
@@ -460,7 +460,9 @@ class HardwarePlatform(Platform):
             raise HardwareError("the hardware platform is not connected: reset() it first")
         return self._tracker
 
-    def _set_heights(self, bus: ActuatorBus, applied: FloatArray, time_s: float) -> Any:
+    def _set_heights(
+        self, bus: ActuatorBus, applied: FloatArray, time_s: float
+    ) -> SetHeightsResult:
         """Send the heights; a stall the boards report on the way is degraded as in
         :meth:`_check_faults` (then the heights go again, the dead at their stuck height)."""
         try:
