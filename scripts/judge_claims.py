@@ -8,7 +8,8 @@ run)".
 
 Usage::
 
-    python scripts/judge_claims.py --part passing-timed=docs/results/draped-calibrated/passing-timed \
+    python scripts/judge_claims.py \
+        --part passing-timed=docs/results/draped-calibrated/passing-timed \
         --part interference=docs/results/draped-calibrated/interference ... [--markdown OUT.md]
 
 The parts: passing-timed, passing-closed-loop, directional-timed, directional-closed-loop,
