@@ -45,9 +45,11 @@ def test_cli_demo_reaches_the_target_in_m3(tmp_path: Path) -> None:
         "transfers",
         "retries",
         "outcome",
+        "reason",
         "run_dir",
     }
     assert report["success"] is True and report["outcome"] == "reached"
+    assert report["reason"] == ""  # why it failed, in words: nothing on success
     assert report["modules_visited"] == [0, 1, 3]
     assert report["transfers"] == 2
     assert report["final_error_m"] < 0.03

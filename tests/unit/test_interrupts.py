@@ -45,6 +45,9 @@ DRIVER = textwrap.dedent(
 
     stop_at = int(sys.argv[1])
     sig = getattr(signal, sys.argv[2])
+    # a test run started in the background of a non-interactive shell inherits SIGINT
+    # ignored (POSIX), and Python then keeps it ignored: give this run the usual handling
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     original = MockPlatform._apply
     count = [0]
 
