@@ -21,6 +21,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 
+from mantagrid.control.passing import PassDirection, actuators_to_raise
 from mantagrid.errors import ConfigError, LayoutError
 from mantagrid.layout import Layout
 
@@ -97,14 +98,14 @@ class DeadActuators:
         """At most one dead corner: a plane of any tilt still fits the live ones."""
         return len(self.corners(module)) <= 1
 
-    def pass_blockers(self, src: int, dst: int, direction: str = "center") -> tuple[int, ...]:
+    def pass_blockers(
+        self, src: int, dst: int, direction: PassDirection = "center"
+    ) -> tuple[int, ...]:
         """The dead actuators a pass from ``src`` to ``dst`` would raise or lower."""
-        from mantagrid.control.passing import actuators_to_raise
-
-        acts = actuators_to_raise(self.layout, src, dst, direction)  # type: ignore[arg-type]
+        acts = actuators_to_raise(self.layout, src, dst, direction)
         return tuple(sorted(a for a in (*acts.raised, *acts.lowered) if a in self.stuck_m))
 
-    def can_pass(self, src: int, dst: int, direction: str = "center") -> bool:
+    def can_pass(self, src: int, dst: int, direction: PassDirection = "center") -> bool:
         return not self.pass_blockers(src, dst, direction)
 
     def describe(self) -> str:
