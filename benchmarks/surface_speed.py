@@ -14,10 +14,16 @@ that keeps every actuator moving, amplitude 0.05 m), the surface's speed-up over
 sanity check: a fast scene that drops its objects is no result). Then it prints the targets
 of the issue, PASS or MISS with the measured figure (printed, not asserted).
 
-The surface runs a warm-up and then ``--repeats`` runs, best kept; the fabric, slow on the
-large grid, runs ``--fabric-repeats`` times (default once; its reset, which settles the
-fabric for ~2 s of simulated time, warms the caches and the CPU clock). Runs of the two
-backends are interleaved. Usage::
+For the surface it also runs the same model under a bare ``mj_step`` loop (tiles frozen),
+and the step-by-step tile placement (``--tile-update step``-style, the loop before the
+period planning), so that the loop's overhead over the physics comes from one run:
+``loop / bare`` is the share of the wall time that is MuJoCo's (1.0: no overhead).
+
+The surface runs a warm-up and then ``--repeats`` runs of each variant, interleaved, best
+kept (this shared machine's speed changes by up to 2x within a minute: only figures from
+the same run compare); the fabric, slow on the large grid, runs ``--fabric-repeats`` times
+(default once; its reset, which settles the fabric for ~2 s of simulated time, warms the
+caches and the CPU clock). Usage::
 
     python benchmarks/surface_speed.py [--seconds 4] [--fabric-seconds 2] [--repeats 3]
         [--fabric-repeats 1] [--scenes 2x2,3x3-2obj,9x9-81] [--skip-fabric]
@@ -42,7 +48,7 @@ from mantagrid.layout import Layout
 from mantagrid.objects import get_object, with_name
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
 from mantagrid.platform.fabric import FabricPlatform
-from mantagrid.platform.surface import SurfacePlatform
+from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 
 FloatArray = NDArray[np.float64]
 
@@ -76,6 +82,8 @@ class Measurement:
     bare_rtf: float | None = None
     """Surface only: a bare ``mj_step`` loop on the same model (tiles frozen), for the share
     of MuJoCo in the time and as a reference of the machine's speed in this run."""
+    step_rtf: float | None = None
+    """Surface only: the same loop with the tiles placed before every physics step."""
 
     @property
     def rtf(self) -> float:
@@ -125,10 +133,12 @@ def wave_commands(layout: Layout, periods: int) -> list[FloatArray]:
     ]
 
 
-def make_platform(backend: str, layout: Layout) -> tuple[Platform, float]:
+def make_platform(
+    backend: str, layout: Layout, tile_update: str = "period"
+) -> tuple[Platform, float]:
     """The platform of ``backend`` and its physics step (s)."""
     if backend == SURFACE:
-        surface = SurfacePlatform(layout)
+        surface = SurfacePlatform(layout, SurfaceConfig(tile_update=tile_update))
         return surface, surface.config.timestep_s
     fabric = FabricPlatform(layout)
     return fabric, fabric.config.timestep_s
@@ -161,14 +171,22 @@ def timed_run(
 class Runner:
     """One backend on one scene: runs the loop and keeps the best wall time."""
 
-    def __init__(self, backend: str, layout: Layout, scene: Scene, seconds: float) -> None:
+    def __init__(
+        self,
+        backend: str,
+        layout: Layout,
+        scene: Scene,
+        seconds: float,
+        tile_update: str = "period",
+    ) -> None:
         self.backend = backend
         self.scene = scene
-        self.platform, self.timestep_s = make_platform(backend, layout)
+        self.platform, self.timestep_s = make_platform(backend, layout, tile_update)
         periods = int(round(seconds / self.platform.control_period_s))
         self.simulated_s = periods * self.platform.control_period_s
         self.commands = wave_commands(layout, periods)
         self.walls: list[float] = []
+        self.bare_walls: list[float] = []
         self.off = 0
 
     def run(self, keep: bool = True) -> None:
@@ -177,44 +195,53 @@ class Runner:
         if keep:
             self.walls.append(wall)
 
-    def bare_rtf(self) -> float | None:
-        """Simulated / wall time of bare ``mj_step`` calls on the surface model (best of 3)."""
-        if not isinstance(self.platform, SurfacePlatform):
-            return None
+    def run_bare(self) -> None:
+        """Bare ``mj_step`` calls on the surface model, as many as the loop's steps."""
+        assert isinstance(self.platform, SurfacePlatform)
         self.platform.reset(self.scene)
         model = self.platform.model
+        data = copy.copy(self.platform.data)
         steps = int(round(self.simulated_s / model.opt.timestep))
-        best = float("inf")
-        for _ in range(3):
-            data = copy.copy(self.platform.data)
-            t0 = time.perf_counter()
-            for _ in range(steps):
-                mujoco.mj_step(model, data)
-            best = min(best, time.perf_counter() - t0)
-        return self.simulated_s / best
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            mujoco.mj_step(model, data)
+        self.bare_walls.append(time.perf_counter() - t0)
 
-    def result(self) -> Measurement:
-        bare = self.bare_rtf()
+    def result(self, step: Runner | None = None) -> Measurement:
+        bare = self.simulated_s / min(self.bare_walls) if self.bare_walls else None
+        step_rtf = None if step is None else step.simulated_s / min(step.walls)
         self.platform.close()
         return Measurement(
-            self.backend, self.timestep_s, self.simulated_s, min(self.walls), self.off, bare
+            self.backend,
+            self.timestep_s,
+            self.simulated_s,
+            min(self.walls),
+            self.off,
+            bare,
+            step_rtf,
         )
 
 
 def bench(case: Case, args: argparse.Namespace) -> list[Measurement]:
-    """Measure the surface (and unless skipped the fabric) on ``case``, runs interleaved."""
+    """Measure the surface (period and step tiles, bare ``mj_step``) and unless skipped the
+    fabric on ``case``, runs interleaved."""
     layout = Layout.from_grid(case.grid)
     scene = case.build(layout)
     surface = Runner(SURFACE, layout, scene, args.seconds)
+    step = Runner(SURFACE, layout, scene, args.seconds, tile_update="step")
     fabric = None if args.skip_fabric else Runner(FABRIC, layout, scene, args.fabric_seconds)
     surface.run(keep=False)  # warm-up: caches, CPU clock
+    step.run(keep=False)
     fabric_repeats = 0 if fabric is None else args.fabric_repeats
     for i in range(max(args.repeats, fabric_repeats)):
         if i < args.repeats:
             surface.run()
+            surface.run_bare()
+            step.run()
         if fabric is not None and i < fabric_repeats:
             fabric.run()
-    results = [surface.result()]
+    results = [surface.result(step)]
+    step.platform.close()
     if fabric is not None:
         results.append(fabric.result())
     return results
@@ -222,35 +249,40 @@ def bench(case: Case, args: argparse.Namespace) -> list[Measurement]:
 
 HEADER = (
     f"{'scene':>9} {'backend':>8} {'grid':>5} {'objects':>12} {'step ms':>8} {'sim s':>6} "
-    f"{'wall s':>8} {'RTF':>8} {'speed-up':>9} {'off':>4} {'bare mj_step RTF':>17}"
+    f"{'wall s':>8} {'RTF':>8} {'speed-up':>9} {'off':>4} {'bare RTF':>9} {'loop/bare':>9} "
+    f"{'step-tiles RTF':>14}"
 )
 
 
 def format_row(case: Case, m: Measurement, fabric: Measurement | None) -> str:
     speedup = f"{m.rtf / fabric.rtf:>8.1f}x" if m.backend == SURFACE and fabric is not None else ""
-    return (
+    row = (
         f"{case.name:>9} {m.backend:>8} {case.grid:>5} {case.objects:>12} "
         f"{m.timestep_s * 1e3:>8g} {m.simulated_s:>6g} {m.wall_s:>8.3f} {m.rtf:>7.2f}x "
-        f"{speedup:>9} {m.off_platform:>4} "
-        + (f"{m.bare_rtf:>16.1f}x" if m.bare_rtf is not None else f"{'':>17}")
+        f"{speedup:>9} {m.off_platform:>4}"
     )
+    if m.bare_rtf is None:
+        return row
+    step = "" if m.step_rtf is None else f"{m.step_rtf:>13.1f}x"
+    return row + f" {m.bare_rtf:>8.1f}x {m.rtf / m.bare_rtf:>9.2f} {step:>14}"
 
 
 def target_lines(surface: dict[str, Measurement]) -> list[str]:
-    """The issue's targets for the surface backend, PASS or MISS with the measured figure."""
+    """The targets for the surface backend, PASS or MISS with the measured figure."""
     lines = []
-    for name, text, rtf_min, step_max in (
-        ("3x3-2obj", "3x3 with two objects >= 50x real time", 50.0, None),
-        ("9x9-81", "9x9 with 81 spheres >= 20x real time at a physics step <= 10 ms", 20.0, 0.01),
+    for name, text, minimum, share in (
+        ("3x3-2obj", "3x3: Platform loop / bare mj_step >= 0.8", 0.8, True),
+        ("9x9-81", "9x9 with 81 spheres: Platform loop / bare mj_step >= 0.8", 0.8, True),
+        ("9x9-81", "9x9 with 81 spheres >= 40x real time on one core", 40.0, False),
     ):
         m = surface.get(name)
         if m is None:
             lines.append(f"  {text}: not run")
             continue
-        met = m.rtf >= rtf_min and (step_max is None or m.timestep_s <= step_max + 1e-12)
+        value = m.rtf / m.bare_rtf if share and m.bare_rtf else m.rtf
         lines.append(
-            f"  {text}: {'PASS' if met else 'MISS'} "
-            f"(measured {m.rtf:.1f}x at {m.timestep_s * 1e3:g} ms, "
+            f"  {text}: {'PASS' if value >= minimum else 'MISS'} (measured "
+            f"{value:.2f}{'' if share else 'x'} at a {m.timestep_s * 1e3:g} ms step, "
             f"{m.off_platform} off the platform)"
         )
     return lines

@@ -41,6 +41,13 @@ DirectionOption = Annotated[
 ]
 TimeoutOption = Annotated[float, typer.Option("--timeout-s", help="give up after this (sim) time")]
 VideoOption = Annotated[bool, typer.Option("--video", help="also record an MP4 (offscreen)")]
+FiguresOption = Annotated[
+    bool,
+    typer.Option(
+        "--figures/--no-figures",
+        help="draw trajectory.png and actuators.png into the run folder (about 2-3 s)",
+    ),
+]
 BackendOption = Annotated[
     str, typer.Option("--backend", help="fabric (the MuJoCo fabric), surface, mock, hardware")
 ]
@@ -68,6 +75,7 @@ def _run(
     video: bool,
     as_json: bool,
     backend: str,
+    figures: bool = True,
     config: Path | None,
     fabric: str | None,
     name: str,
@@ -116,6 +124,7 @@ def _run(
             name=f"{name}-{spec.name}",
             video=video,
             show_progress=not as_json,
+            figures=figures,
             recorders=recorders,
         )
         render = getattr(platform, "render", None) if video else None
@@ -216,6 +225,7 @@ def _register_reach(app: typer.Typer) -> None:
         ] = 0.03,
         runs_dir: RunsOption = Path("runs"),
         video: VideoOption = False,
+        figures: FiguresOption = True,
         as_json: JsonOption = False,
         backend: BackendOption = "fabric",
         config: ConfigOption = None,
@@ -239,6 +249,7 @@ def _register_reach(app: typer.Typer) -> None:
             threshold_m=threshold_m,
             runs_dir=runs_dir,
             video=video,
+            figures=figures,
             as_json=as_json,
             backend=backend,
             config=config,

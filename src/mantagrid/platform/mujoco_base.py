@@ -87,6 +87,8 @@ class MujocoPlatform(Platform):
         self._reported: set[tuple[str, str]] = set()
         self._warning_counts = np.zeros(len(_WARNING_NAMES), dtype=int)
         self._renderers: dict[tuple[int, int], Any] = {}
+        self._warning_source: mujoco.MjData | None = None
+        self._warning_views: list[Any] = []
 
     # ------------------------------------------------------------------ for subclasses
     @property
@@ -128,10 +130,18 @@ class MujocoPlatform(Platform):
     def _apply(self, applied: FloatArray) -> Observation:
         tracker = self._tracker
         assert tracker is not None and self._scene is not None
-        data = self.data
         self._applied = applied.copy()
         self._hold_commands(applied)
-        remaining = self._substeps
+        self._advance_period(self._substeps, tracker)
+        self._check_finite()
+        return self._observe(self._scan(self._scene))
+
+    def _advance_period(self, steps: int, tracker: SimulatedTracker) -> None:
+        """One control period of ``steps`` physics steps, the tracker taking its frames on
+        the way (at most one per step). Subclasses that step many steps at once override
+        this and take the same frames."""
+        data = self.data
+        remaining = steps
         while remaining > 0:
             until_frame = math.ceil((tracker.next_time_s() - data.time) / self._timestep_s - 1e-6)
             chunk = max(1, min(remaining, until_frame))
@@ -139,14 +149,24 @@ class MujocoPlatform(Platform):
             remaining -= chunk
             if tracker.due(float(data.time)):
                 self._capture()
-        self._check_finite()
-        return self._observe(self._scan(self._scene))
 
     def _close(self) -> None:
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers.clear()
         self._data = None
+
+    def _warning_stats(self) -> list[Any]:
+        """MuJoCo's warning counters of the current data, as live views (reading
+        ``data.warning`` builds new wrappers every time, which costs more than a step)."""
+        data = self.data
+        if self._warning_source is not data:
+            self._warning_views = [data.warning[i] for i in range(len(data.warning))]
+            self._warning_source = data
+        return self._warning_views
+
+    def _warning_numbers(self) -> np.ndarray:
+        return np.array([stat.number for stat in self._warning_stats()], dtype=int)
 
     def _forget_warnings(self) -> None:
         """After ``mj_resetData`` (which clears MuJoCo's warning counters)."""
@@ -157,7 +177,7 @@ class MujocoPlatform(Platform):
         data = self.data
         data.time = 0.0
         self._reported = set()
-        self._warning_counts = np.array([w.number for w in data.warning], dtype=int)
+        self._warning_counts = self._warning_numbers()
         self._tracker = SimulatedTracker(self._tracker_config, scene.names, scene.seed)
         self._capture()
         return self._observe(self._scan(scene))
@@ -197,7 +217,7 @@ class MujocoPlatform(Platform):
         bad = [
             name
             for name in _DIVERGENCE_WARNINGS
-            if data.warning[(i := _WARNING_INDEX[name])].number > counts[i]
+            if self._warning_stats()[(i := _WARNING_INDEX[name])].number > counts[i]
         ]
         if bad or not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
             detail = f" (MuJoCo reported {', '.join(bad)} and reset the state)" if bad else ""
@@ -219,7 +239,7 @@ class MujocoPlatform(Platform):
         events: list[Event] = []
         time_s = float(self.data.time)
         self._scan_objects(scene, events, time_s)
-        counts = np.array([w.number for w in self.data.warning], dtype=int)
+        counts = self._warning_numbers()
         for index in np.flatnonzero(counts > self._warning_counts):
             warning = _WARNING_NAMES.get(int(index), str(index))
             events.append(

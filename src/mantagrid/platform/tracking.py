@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import Field
 
 from mantagrid.configuration import ConfigModel
+from mantagrid.errors import PlatformError
 from mantagrid.platform.base import FloatArray, TrackedPose
 
 
@@ -46,12 +47,34 @@ class SimulatedTracker:
         self.frames_taken = 0
         self.dropouts = 0
 
+    @property
+    def next_frame_index(self) -> int:
+        """How many frames were taken (or skipped) so far: the index of the next one."""
+        return self._next_frame
+
     def next_time_s(self) -> float:
         """Time at which the next frame is due."""
         return self._next_frame * self.period_s
 
     def due(self, time_s: float) -> bool:
         return time_s + 1e-9 >= self.next_time_s()
+
+    @property
+    def uses_every_frame(self) -> bool:
+        """Whether every frame changes what the tracker reports (noise or dropouts draw
+        from the generator per frame); if not, only the last frame of a run of frames
+        matters, and the earlier ones may be skipped (:meth:`skip`)."""
+        return self.config.noise_std_m > 0.0 or self.config.dropout_probability > 0.0
+
+    def skip(self, frames: int) -> None:
+        """Count ``frames`` frames as taken without their poses, when a later frame of the
+        same run overwrites them (only where :attr:`uses_every_frame` is false)."""
+        if frames <= 0:
+            return
+        if self.uses_every_frame:
+            raise PlatformError("tracker frames cannot be skipped with noise or dropouts")
+        self._next_frame += frames
+        self.frames_taken += frames
 
     def capture(
         self, time_s: float, positions: Mapping[str, FloatArray], quats: Mapping[str, FloatArray]
@@ -105,13 +128,13 @@ class SimulatedTracker:
         """The most recent frame (empty before the first capture)."""
         if not self.frames_taken:
             return {}
+        # one copy of each array, and a row of it per object: the poses own their data (the
+        # next frame does not change them) without a copy per object
+        position = self._position.copy()
+        quaternion = self._quaternion.copy()
         return {
-            name: TrackedPose(
-                name,
-                self._position[i].copy(),
-                self._quaternion[i].copy(),
-                bool(self._valid[i]),
-                float(self._stamp[i]),
+            name: TrackedPose(name, position[i], quaternion[i], valid, stamp)
+            for i, (name, valid, stamp) in enumerate(
+                zip(self.names, self._valid.tolist(), self._stamp.tolist(), strict=True)
             )
-            for i, name in enumerate(self.names)
         }

@@ -88,15 +88,28 @@ class SurfaceShape:
     def sags(self, actuator_heights: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(horizontal boundary sags (rows+1, cols), vertical (rows, cols+1), interior
         (rows, cols)) for these actuator heights."""
-        grid = self.corner_grid(actuator_heights)
+        return self._sags_of(self.corner_grid(actuator_heights))
+
+    def sags_batch(self, actuator_heights: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`sags` of each row of a (k, actuators) array, as (k, ...) arrays."""
+        h = np.asarray(actuator_heights, dtype=float)
+        if h.ndim != 2 or h.shape[1] != self.layout.n_actuators:
+            raise PlatformError(
+                f"expected (k, {self.layout.n_actuators}) actuator heights for the "
+                f"{self.layout.grid} grid, got shape {h.shape}"
+            )
+        return self._sags_of(h.reshape(-1, self.layout.rows + 1, self.layout.cols + 1))
+
+    def _sags_of(self, grid: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The sags of a (..., rows + 1, cols + 1) grid of heights."""
         inv_pitch = 1.0 / self.layout.pitch_m
         gain = self.params.stretch_gain
-        dh = (grid[:, 1:] - grid[:, :-1]) * inv_pitch  # along x: (rows+1, cols)
-        dv = (grid[1:, :] - grid[:-1, :]) * inv_pitch  # along y: (rows, cols+1)
+        dh = (grid[..., :, 1:] - grid[..., :, :-1]) * inv_pitch  # along x: (rows+1, cols)
+        dv = (grid[..., 1:, :] - grid[..., :-1, :]) * inv_pitch  # along y: (rows, cols+1)
         strain_h = np.sqrt(1.0 + dh * dh) - 1.0
         strain_v = np.sqrt(1.0 + dv * dv) - 1.0
-        diag_a = grid[1:, 1:] - grid[:-1, :-1]
-        diag_b = grid[1:, :-1] - grid[:-1, 1:]
+        diag_a = grid[..., 1:, 1:] - grid[..., :-1, :-1]
+        diag_b = grid[..., 1:, :-1] - grid[..., :-1, 1:]
         half_inv = 0.5 * inv_pitch * inv_pitch
         strain_d = (
             0.5
@@ -107,13 +120,17 @@ class SurfaceShape:
             - 1.0
         )
         strain_m = (
-            strain_h[:-1, :] + strain_h[1:, :] + strain_v[:, :-1] + strain_v[:, 1:] + 2 * strain_d
+            strain_h[..., :-1, :]
+            + strain_h[..., 1:, :]
+            + strain_v[..., :, :-1]
+            + strain_v[..., :, 1:]
+            + 2 * strain_d
         ) * (1.0 / 6.0)
         # the sheet's tension spreads: a boundary also tightens with its modules' stretch
         w = self.params.cross_stretch
-        flat_m = strain_m.reshape(-1)
-        strain_h = (1 - w) * strain_h + w * (self._mean_h @ flat_m).reshape(strain_h.shape)
-        strain_v = (1 - w) * strain_v + w * (self._mean_v @ flat_m).reshape(strain_v.shape)
+        flat_m = strain_m.reshape(*strain_m.shape[:-2], -1)
+        strain_h = (1 - w) * strain_h + w * (flat_m @ self._mean_h.T).reshape(strain_h.shape)
+        strain_v = (1 - w) * strain_v + w * (flat_m @ self._mean_v.T).reshape(strain_v.shape)
         sag_h = self._base_h * np.exp(-gain * strain_h)
         sag_v = self._base_v * np.exp(-gain * strain_v)
         sag_i = self.params.interior_sag_m * np.exp(-gain * strain_m)
@@ -210,7 +227,7 @@ class SurfaceShape:
         dplane_du = (h10 - h00) + twist * v
         dplane_dv = (h01 - h00) + twist * u
         module = r * cols + c
-        left = corner - r  # r * (cols + 1) + c: the module's left boundary
+        left = corner  # r * (cols + 1) + c: the module's left boundary in sag_v
         sag, dsag_du, dsag_dv = self._sag(sags, module, left, u, v)
         z = plane - sag
         grad_x = (dplane_du - dsag_du) * (1.0 / pitch)
@@ -347,7 +364,7 @@ class SurfaceShape:
         dplane_dv = (h01 - h00) + twist * u
         module = r * cols + c
         s_top, s_bottom = sag_h[module], sag_h[module + cols]
-        left = corner - r
+        left = corner
         s_left, s_right = sag_v[left], sag_v[left + 1]
         eu, deu = _scalar_profile(u, params.edge_profile_exponent)
         ev, dev = _scalar_profile(v, params.edge_profile_exponent)

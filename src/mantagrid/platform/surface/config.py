@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 
@@ -30,14 +31,33 @@ class SurfaceConfig(ConfigModel):
         0.002,
         ge=0.0,
         le=0.01,
-        description="the sags (a slow function of the stretch: at most 0.15 mm of sag per mm "
-        "of actuator travel with the shipped parameters) are recomputed when an actuator "
+        description="'step' tiles only: the sags (a slow function of the stretch: at most "
+        "0.15 mm of sag per mm of actuator travel with the shipped parameters) are "
+        "recomputed when an actuator "
         "moved this far since the last time; the corner heights are always exact",
+    )
+    tile_update: Literal["period", "step"] = Field(
+        "period",
+        description="'period': the tiles of a whole control period are planned at once, "
+        "under the objects' extrapolated positions (fast; needs parabolic profiles, else "
+        "'step' is used); 'step': placed under the objects' actual positions before every "
+        "physics step (the reference)",
+    )
+    rise_lead_steps: float = Field(
+        3.2,
+        ge=0.0,
+        le=20.0,
+        description="'period' only: a tile over a rising surface is raised by the rise of "
+        "this many physics steps, the lag of MuJoCo's soft contact behind a steadily rising "
+        "tile (measured: 3.2 steps leaves an object within 0.3 mm of its resting gap at "
+        "0.1 and 0.3 m/s; the contact's time constant is held at 2 steps by MuJoCo)",
     )
     carry_on_rising_surface: bool = Field(
         True,
-        description="give an object touching a rising surface at least the surface's normal "
-        "velocity (the contact tiles are mocap bodies, whose velocity MuJoCo does not see)",
+        description="keep an object touching a rising surface on it (the contact tiles are "
+        "mocap bodies, whose velocity MuJoCo does not see): with 'step' tiles its velocity "
+        "is given at least the surface's normal velocity; with 'period' tiles the tile is "
+        "raised by rise_lead_steps steps of the rise",
     )
     tracker: TrackerConfig = TrackerConfig()
     solver_iterations: int = Field(30, ge=1, le=1000)

@@ -26,28 +26,15 @@ from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, Sce
 from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
 from mantagrid.platform.surface.builder import SurfaceModel, build_surface_model
 from mantagrid.platform.surface.config import SurfaceConfig
+from mantagrid.platform.surface.tiles import PARKED_Z, TilePlanner, tilt_quaternions
+from mantagrid.platform.tracking import SimulatedTracker
 from mantagrid.surface.params import SurfaceParams, default_params, load_params
+from mantagrid.surface.polynomial import evaluate_patches, supports_polynomial
 from mantagrid.surface.shape import BoolArray, SurfaceShape
 
-_PARKED_Z = -10.0
 FEW_OBJECTS = 6
-"""Up to this many objects the surface is evaluated point by point in Python floats."""
-
-
-def tilt_quaternions(
-    grad_x: FloatArray, grad_y: FloatArray, inv_norm: FloatArray | None = None
-) -> FloatArray:
-    """(n, 4) unit quaternions (w, x, y, z) turning +z onto the normal of z = f(x, y)
-    whose gradient is (grad_x, grad_y); ``inv_norm`` = 1 / |(-gx, -gy, 1)| if known."""
-    if inv_norm is None:
-        inv_norm = 1.0 / np.sqrt(1.0 + grad_x * grad_x + grad_y * grad_y)
-    w = 1.0 + inv_norm  # the half-way quaternion (1 + n.z, z x n), of length sqrt(2 w)
-    scale = 1.0 / np.sqrt(2.0 * w)
-    quat = np.zeros((np.size(w), 4))
-    quat[:, 0] = w * scale
-    quat[:, 1] = grad_y * inv_norm * scale
-    quat[:, 2] = -grad_x * inv_norm * scale
-    return quat
+"""Up to this many objects the surface is evaluated point by point in Python floats (when
+tiles are placed every step)."""
 
 
 class SurfacePlatform(MujocoPlatform):
@@ -83,7 +70,21 @@ class SurfacePlatform(MujocoPlatform):
         self._sag_heights = np.zeros(layout.n_actuators)
         self._rates = np.zeros(layout.n_actuators)
         self._in_contact = np.zeros(0, dtype=bool)
+        self._half_heights = np.zeros(0)
         self._tile_offset = self.config.rest_height_m + self.params.contact_offset_m
+        self._planner = (
+            TilePlanner(
+                self.shape,
+                self.config.timestep_s,
+                self._alpha,
+                self._tile_offset,
+                self.config.rise_lead_steps * self.config.timestep_s
+                if self.config.carry_on_rising_surface
+                else 0.0,
+            )
+            if self.config.tile_update == "period" and supports_polynomial(self.shape)
+            else None
+        )
 
     # ------------------------------------------------------------------ model access
     @property
@@ -107,6 +108,7 @@ class SurfacePlatform(MujocoPlatform):
             self._data = None
             self._renderers.clear()
         built = self.built
+        self._half_heights = np.array([spec.half_height_m for spec in built.objects])
         self._in_contact = np.zeros(built.model.ngeom, dtype=bool)
         if self._data is None:
             self._data = mujoco.MjData(built.model)
@@ -116,6 +118,8 @@ class SurfacePlatform(MujocoPlatform):
         self._applied = np.zeros(self.n_actuators)
         self._rates = np.zeros(self.n_actuators)
         self._sags = None
+        if self._planner is not None:
+            self._planner.reset()
         for index, obj in enumerate(scene.objects):
             z, _ = self.shape.height(obj.x, obj.y, self._heights)
             adr = built.object_qpos[index]
@@ -133,14 +137,92 @@ class SurfacePlatform(MujocoPlatform):
     def actuator_heights(self) -> FloatArray:
         return self._heights.copy()
 
+    def _current_sags(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        if self._sags is None:
+            self._sags = self.shape.sags(self._heights)
+        return self._sags
+
     def surface_height(self, x: float, y: float) -> float:
         """Height of the sheet's mid-surface at (x, y) (absolute z, metres)."""
         z, _ = self.shape.height(x, y, self._heights)
         return float(z) + self.config.rest_height_m
 
     # ------------------------------------------------------------------ stepping
+    def _advance_period(self, steps: int, tracker: SimulatedTracker) -> None:
+        if self._planner is None:
+            super()._advance_period(steps, tracker)
+            return
+        self._advance_planned(steps, tracker)
+
     def _advance(self, n: int) -> None:
-        """``n`` physics steps: actuators follow their commands, tiles follow the surface."""
+        if self._planner is not None:
+            done = 0
+            while done < n:  # in blocks of at most one control period
+                block = min(self._substeps, n - done)
+                self._advance_planned(block, None)
+                done += block
+            return
+        self._advance_every_step(n)
+
+    def _advance_planned(self, steps: int, tracker: SimulatedTracker | None) -> None:
+        """``steps`` physics steps with the tiles planned for all of them at once
+        (:mod:`mantagrid.platform.surface.tiles`); the tracker, if given, takes its frames
+        on the way, as :meth:`MujocoPlatform._advance_period` would."""
+        assert self._planner is not None
+        model = self.model
+        data = self.data
+        plan = self._planner.plan(
+            self._heights,
+            self._applied,
+            steps,
+            data.qpos.reshape(-1, 7)[:, :3],
+            data.qvel.reshape(-1, 6)[:, :3],
+            data.qacc.reshape(-1, 6)[:, :3],
+        )
+        capture = self._frames_to_capture(steps, tracker)
+        if plan.positions.shape[1]:
+            mocap_pos = data.mocap_pos
+            mocap_quat = data.mocap_quat
+            for j, (pos, quat) in enumerate(zip(plan.positions, plan.quaternions, strict=True)):
+                mocap_pos[:] = pos
+                mocap_quat[:] = quat
+                mujoco.mj_step(model, data)
+                if capture[j]:
+                    self._capture()
+        else:
+            for j in range(steps):
+                mujoco.mj_step(model, data)
+                if capture[j]:
+                    self._capture()
+        self._heights = plan.end_heights
+        self._rates = plan.end_rates
+
+    def _frames_to_capture(self, steps: int, tracker: SimulatedTracker | None) -> list[bool]:
+        """After which of the next ``steps`` steps the tracker takes a frame (at most one a
+        step, as the step-by-step loop takes them). When only the last frame matters
+        (no noise, no dropouts) the earlier ones are counted as skipped."""
+        capture = [False] * steps
+        if tracker is None:
+            return capture
+        t0 = float(self.data.time)
+        dt = self._timestep_s
+        due: list[int] = []
+        for j in range(steps):
+            if t0 + (j + 1) * dt + 1e-9 >= (tracker.next_frame_index + len(due)) * tracker.period_s:
+                due.append(j)
+        if not due:
+            return capture
+        if tracker.uses_every_frame:
+            for j in due:
+                capture[j] = True
+        else:
+            tracker.skip(len(due) - 1)
+            capture[due[-1]] = True
+        return capture
+
+    def _advance_every_step(self, n: int) -> None:
+        """``n`` physics steps, the tiles placed under the objects' actual positions before
+        every one (the reference that the planned periods are tested against)."""
         model = self.model
         data = self.data
         built = self.built
@@ -177,7 +259,7 @@ class SurfacePlatform(MujocoPlatform):
         mocap_pos = data.mocap_pos
         mocap_pos[:, 0] = x
         mocap_pos[:, 1] = y
-        mocap_pos[:, 2] = np.where(on_sheet, z + self._tile_offset, _PARKED_Z)
+        mocap_pos[:, 2] = np.where(on_sheet, z + self._tile_offset, PARKED_Z)
         data.mocap_quat[:] = tilt_quaternions(gx, gy, inv_norm)
         if self.config.carry_on_rising_surface and rise.max() > 0.0:
             self._carry(built, data, rise, gx, gy, inv_norm, on_sheet)
@@ -213,20 +295,27 @@ class SurfacePlatform(MujocoPlatform):
             velocity[selected[push], :3] = linear[push] + deficit[push, None] * normal[push]
 
     def _scan_objects(self, scene: Scene, events: list[Event], time_s: float) -> None:
-        floor_z = self.config.rest_height_m - self.config.lost_below_rest_m
+        built = self.built
+        if not built.objects:
+            return
         rest = self.config.rest_height_m
-        positions = self.data.xpos[self.built.object_body]
-        if self._sags is None:
-            self._sags = self.shape.sags(self._heights)
-        surface, _, _, on_sheet = self.shape.height_and_gradient(
-            positions[:, 0], positions[:, 1], self._heights, self._sags
-        )
-        for index, (spec, pos) in enumerate(zip(self.built.objects, positions, strict=True)):
-            x, y, z = (float(v) for v in pos)
-            if not bool(on_sheet[index]) or z < floor_z:
-                self._report(events, spec.name, "object_off_platform", time_s, pos)
-                continue
-            if not self.layout.contains(x, y):
-                self._report(events, spec.name, "object_outside_workspace", time_s, pos)
-            if z < float(surface[index]) + rest - 0.5 * spec.half_height_m:
-                self._report(events, spec.name, "object_below_fabric", time_s, pos)
+        positions = self.data.xpos[built.object_body]
+        x, y, z = positions[:, 0], positions[:, 1], positions[:, 2]
+        if self._planner is not None:
+            coeffs = self._planner.coefficients(self._heights)
+            surface, _, _, on_sheet = evaluate_patches(self.shape, coeffs, x, y)
+        else:
+            surface, _, _, on_sheet = self.shape.height_and_gradient(
+                x, y, self._heights, self._current_sags()
+            )
+        off = ~on_sheet | (z < rest - self.config.lost_below_rest_m)
+        half_w, half_h = 0.5 * self.layout.width_m, 0.5 * self.layout.height_m
+        outside = ~off & ((np.abs(x) > half_w) | (np.abs(y) > half_h))
+        below = ~off & (z < surface + rest - 0.5 * self._half_heights)
+        for flagged, kind in (
+            (off, "object_off_platform"),
+            (outside, "object_outside_workspace"),
+            (below, "object_below_fabric"),
+        ):
+            for index in np.flatnonzero(flagged):
+                self._report(events, built.objects[index].name, kind, time_s, positions[index])
