@@ -17,7 +17,9 @@ from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 from mantagrid.platform.tracking import TrackerConfig
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+from mantagrid.errors import ConfigError
 from mantagrid.surface import SurfaceParams, default_params, save_params
+from mantagrid.surface.params import sheet_params
 
 pytestmark = pytest.mark.sim
 
@@ -147,6 +149,15 @@ def test_registry_offers_fabric_and_surface_and_reads_a_parameter_file(tmp_path)
     with create_platform("surface", LAYOUT) as platform:
         assert isinstance(platform, SurfacePlatform)
         assert platform.params == default_params()
+        assert platform.sheet == "taut"
+    with create_platform("surface", LAYOUT, {"fabric": "draped"}) as platform:
+        assert isinstance(platform, SurfacePlatform)
+        assert platform.params == sheet_params("draped")
+        assert platform.params.slack_ratio is not None and platform.sheet == "draped"
+    with pytest.raises(ConfigError, match="not both"):
+        create_platform("surface", LAYOUT, {"fabric": "draped", "config": path})
+    with pytest.raises(ConfigError, match="no surface parameters for the sheet 'silk'"):
+        create_platform("surface", LAYOUT, {"fabric": "silk"})
 
 
 def test_a_reach_task_succeeds_on_the_surface_backend() -> None:

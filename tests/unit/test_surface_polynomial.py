@@ -22,6 +22,7 @@ from mantagrid.surface.polynomial import (
 )
 
 PARAMS = default_params()
+DRAPED = PARAMS.model_copy(update={"slack_ratio": 1.3, "interior_sag_m": -0.1, "margin_m": 0.0})
 grids = st.tuples(st.integers(1, 5), st.integers(1, 5)).map(lambda rc: Layout(*rc))
 
 
@@ -34,15 +35,16 @@ def _points(layout: Layout, rng: np.random.Generator, n: int = 400) -> tuple[np.
 @settings(max_examples=25, deadline=None)
 @given(grids, st.integers(0, 10_000))
 def test_the_polynomial_is_the_surface(layout: Layout, seed: int) -> None:
-    shape = SurfaceShape(layout, PARAMS)
     rng = np.random.default_rng(seed)
     heights = rng.uniform(-0.2, 0.2, layout.n_actuators)
     x, y = _points(layout, rng)
-    sags = shape.sags(heights)
-    expected = shape.height_and_gradient(x, y, heights, sags)
-    got = evaluate_patches(shape, patch_coefficients(shape, heights, sags), x, y)
-    for a, b in zip(expected, got, strict=True):
-        np.testing.assert_allclose(b.astype(float), a.astype(float), atol=1e-12)
+    for params in (PARAMS, DRAPED):
+        shape = SurfaceShape(layout, params)
+        sags = shape.sags(heights)
+        expected = shape.height_and_gradient(x, y, heights, sags)
+        got = evaluate_patches(shape, patch_coefficients(shape, heights, sags), x, y)
+        for a, b in zip(expected, got, strict=True):
+            np.testing.assert_allclose(b.astype(float), a.astype(float), atol=1e-12)
 
 
 def test_the_coefficients_are_linear_in_heights_and_sags() -> None:

@@ -4,6 +4,7 @@ sags below the corners' patch, and its gradient is the derivative of its heights
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from mantagrid.surface import (
     save_params,
 )
 from mantagrid.surface.fit import ShapeSample, ShapeSearch, fit_shape
+from mantagrid.surface.shape import catenary_mid_sag
 
 PARAMS = SurfaceParams(
     inner_edge_sag_m=0.02,
@@ -31,6 +33,15 @@ PARAMS = SurfaceParams(
     stretch_gain=40.0,
     cross_stretch=0.5,
 )
+
+DRAPED = SurfaceParams(
+    slack_ratio=1.3,
+    interior_sag_m=-0.1,
+    margin_m=0.0,
+    edge_profile_exponent=1.0,
+    interior_profile_exponent=1.0,
+)
+"""A draped sheet: catenary boundaries of 1.3 x the pitch of cloth, a shallower interior."""
 
 grids = st.tuples(st.integers(1, 5), st.integers(1, 5)).map(lambda rc: Layout(*rc))
 
@@ -43,12 +54,13 @@ def _heights(layout: Layout, seed: int) -> np.ndarray:
 @given(layout=grids, seed=st.integers(0, 10_000))
 def test_surface_passes_through_every_actuator_top(layout: Layout, seed: int) -> None:
     heights = _heights(layout, seed)
-    shape = SurfaceShape(layout, PARAMS)
-    xy = np.asarray(layout.actuator_positions)
-    z, on_sheet = shape.height(xy[:, 0], xy[:, 1], heights)
-    assert on_sheet.all()
-    # to a nanometre: a height near zero carries round-off of the others, so no relative test
-    np.testing.assert_allclose(z, heights, rtol=0.0, atol=1e-9)
+    for params in (PARAMS, DRAPED):
+        shape = SurfaceShape(layout, params)
+        xy = np.asarray(layout.actuator_positions)
+        z, on_sheet = shape.height(xy[:, 0], xy[:, 1], heights)
+        assert on_sheet.all()
+        # to a nanometre: a height near zero carries round-off of the others (no relative test)
+        np.testing.assert_allclose(z, heights, rtol=0.0, atol=1e-9)
 
 
 @settings(max_examples=40, deadline=None)
@@ -57,9 +69,14 @@ def test_surface_is_continuous_across_module_boundaries(
     layout: Layout, seed: int, t: float
 ) -> None:
     heights = _heights(layout, seed)
-    shape = SurfaceShape(layout, PARAMS)
+    for params in (PARAMS, DRAPED):
+        _check_continuity(SurfaceShape(layout, params), heights, t)
+
+
+def _check_continuity(shape: SurfaceShape, heights: np.ndarray, t: float) -> None:
     # profiles with an exponent below 1 are continuous with an infinite slope at the
     # boundary ((4t)^0.6 at t = 1e-12 is 1e-7 of the sag): hence a very small step
+    layout = shape.layout
     eps = 1e-12
     pitch = layout.pitch_m
     for c in range(1, layout.cols):  # vertical boundaries
@@ -242,3 +259,78 @@ def test_point_by_point_and_vectorised_evaluations_agree(params: SurfaceParams) 
     xy = np.asarray(layout.actuator_positions)
     *_, rise = shape.contact_planes(xy[:, 0], xy[:, 1], heights, sags, rates)
     np.testing.assert_allclose(rise, rates, atol=1e-12)
+
+
+def _catenary(span: float, cloth: float, rise: float) -> tuple[np.ndarray, np.ndarray]:
+    """The hanging cable by brute force: (s, z) from (0, 0) to (span, -rise), with its
+    parameter and lowest point found by bisection, independently of the model's Newton."""
+
+    def bisect(f: Callable[[float], float], lo: float, hi: float) -> float:
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if (f(mid) > 0) == (f(lo) > 0):
+                lo = mid
+            else:
+                hi = mid
+        return 0.5 * (lo + hi)
+
+    ratio = np.sqrt(cloth**2 - rise**2) / span
+    x = bisect(lambda x: np.sinh(x) / x - ratio, 1e-6, 20.0)
+    a = span / (2 * x)
+    s0 = bisect(lambda s0: a * np.cosh((span - s0) / a) - a * np.cosh(s0 / a) + rise, -5.0, 5.0)
+    s = np.linspace(0.0, span, 20001)
+    return s, a * np.cosh((s - s0) / a) - a * np.cosh(s0 / a)
+
+
+@pytest.mark.parametrize("rise", [0.0, 0.05, 0.1, 0.2, -0.15])
+def test_the_catenary_sag_is_that_of_a_cable_of_the_cloths_length(rise: float) -> None:
+    s, z = _catenary(0.5, 0.65, abs(rise))
+    length = np.sum(np.hypot(np.diff(s), np.diff(z)))
+    assert abs(length - 0.65) < 1e-6  # the brute-force cable is the cloth's length
+    chord_mid = -abs(rise) / 2
+    expected = chord_mid - float(np.interp(0.25, s, z))
+    assert abs(float(catenary_mid_sag(0.5, 0.65, rise)) - expected) < 1e-6
+    assert float(catenary_mid_sag(0.5, 0.65, rise)) == pytest.approx(
+        float(catenary_mid_sag(0.5, 0.65, -rise)), abs=1e-12
+    )
+
+
+def test_a_cable_too_short_to_sag_is_taut_and_sag_falls_as_the_chord_grows() -> None:
+    assert float(catenary_mid_sag(0.5, 0.5, 0.0)) == 0.0
+    assert float(catenary_mid_sag(0.5, 0.6, 0.4)) == 0.0  # the chord (0.64 m) is longer
+    sags = catenary_mid_sag(0.5, 0.65, np.linspace(0.0, 0.4, 9))
+    assert np.all(np.diff(sags) < 0.0)
+
+
+def test_a_level_draped_platform_hangs_as_the_catenary_of_its_cloth() -> None:
+    layout = Layout(2, 2)
+    shape = SurfaceShape(layout, DRAPED)
+    level = np.zeros(layout.n_actuators)
+    s, z = _catenary(0.5, 0.65, 0.0)
+    expected = -float(z.min())  # 0.184 m: the fabric's draped boundaries hang 0.187 m
+    assert expected == pytest.approx(0.184, abs=0.001)
+    for x, y in ((-0.25, 0.5), (0.25, 0.0), (0.0, -0.25), (0.5, 0.25)):  # boundary midpoints
+        height, _ = shape.height(x, y, level)
+        assert float(height) == pytest.approx(-expected, abs=1e-9)
+    # along a boundary, the parabola through the catenary's mid-span depth stays near it
+    along = np.linspace(-0.5, 0.0, 201)
+    heights, _ = shape.height(along, np.full_like(along, 0.5), level)
+    cable = np.interp(along + 0.5, s, z)
+    assert np.max(np.abs(heights - cable)) < 0.007
+
+
+@pytest.mark.parametrize("raise_m", [0.05, 0.1, 0.2])
+def test_raising_one_end_of_a_boundary_moves_its_lowest_point_away_as_the_catenary_does(
+    raise_m: float,
+) -> None:
+    layout = Layout(2, 2)
+    shape = SurfaceShape(layout, DRAPED)
+    heights = np.zeros(layout.n_actuators)
+    heights[0] = raise_m  # A0, at (-0.5, 0.5): the top boundary of M0 runs from it to A1
+    x = np.linspace(-0.5, 0.0, 5001)
+    z, _ = shape.height(x, np.full_like(x, 0.5), heights)
+    lowest = float(x[np.argmin(z)]) + 0.5  # from A0
+    s, cable = _catenary(0.5, 0.65, raise_m)  # from the raised end down to the other
+    expected = float(s[np.argmin(cable)])
+    assert expected > 0.25 + 0.01  # the geometry: away from the raised end
+    assert abs(lowest - expected) < 0.006  # within 1.2 % of the span

@@ -5,7 +5,9 @@ Two stages, both measured on the fabric backend and reproduced on the surface ba
 1. **Static shapes.** The bare sheet is held in a set of actuator configurations (level,
    tilts, raised and lowered corners and centres, a saddle, a pass-like slope, seeded random
    ones); after it settles its vertices between the actuators are the samples that
-   :func:`mantagrid.surface.fit.fit_shape` fits the sag and stretch parameters to. The
+   :func:`mantagrid.surface.fit.fit_shape` fits the sag and stretch parameters to (of a
+   draped sheet, only the vertices where it is gentle enough for an object to rest,
+   ``RESTING_SLOPE``; its boundaries are the catenaries of its cloth, not fitted). The
    fabric's margin hangs as a curtain under the outer boundary, so it is not fitted: the
    surface model gives it a steep skirt (``margin_droop``) an object falls off.
 2. **Short trajectories.** Each object starts at the centre of M0 and the whole platform
@@ -36,6 +38,7 @@ from mantagrid.experiments.trials import Trial
 from mantagrid.layout import Layout
 from mantagrid.objects import ObjectSpec, resolve_object
 from mantagrid.platform.base import FloatArray, PlacedObject, Platform, Scene
+from mantagrid.platform.fabric.config import DrapedSheet, FabricPlatformConfig
 from mantagrid.platform.surface.config import SurfaceConfig
 from mantagrid.platform.surface.platform import SurfacePlatform
 from mantagrid.surface.fit import ShapeFit, ShapeSample, ShapeSearch, fit_shape
@@ -52,6 +55,10 @@ RAMP_S = 2.0
 RAMP_SLOPE = 0.4
 """The tilt ramps to 0.4 (22 degrees): every catalogue object breaks away on the fabric."""
 DAMPING_RANGE_PER_S = (0.0, 8.0)
+RESTING_SLOPE = 0.6
+"""A draped sheet is fitted where objects can be: where it is no steeper than this (31
+degrees; beyond, every catalogue object slides). Its steep flanks by the raised actuators,
+where the cloth also moves sideways, would otherwise decide the fit."""
 STOP_X_M = 0.4  # the comparison stops when the object nears the far edge
 
 Progress = Callable[[str], None]
@@ -135,13 +142,16 @@ def shape_configurations(
 
 
 def measure_fabric_shapes(
-    layout: Layout, configs: Sequence[tuple[str, FloatArray]], progress: Progress
+    layout: Layout,
+    configs: Sequence[tuple[str, FloatArray]],
+    progress: Progress,
+    fabric_config: FabricPlatformConfig | None = None,
 ) -> list[ShapeSample]:
     """Hold each configuration on the bare fabric until it settles; sample its vertices."""
     from mantagrid.platform.fabric import FabricPlatform, TautSheet
 
     samples = []
-    fabric = FabricPlatform(layout)
+    fabric = FabricPlatform(layout, fabric_config)
     with fabric:
         rest = fabric.config.rest_height_m
         # the margin hangs as a curtain (its vertices fall ~9 cm, and inwards, under the
@@ -153,16 +163,32 @@ def measure_fabric_shapes(
         inner = (
             (rows >= margin) & (rows < ny - margin) & (cols >= margin) & (cols < nx - margin)
         ).reshape(-1)
+        draped = not isinstance(sheet, TautSheet)
         for label, heights in configs:
             fabric.reset(Scene())
             for _ in range(SETTLE_PERIODS):
                 fabric.apply(heights)
-            vertices = fabric.fabric_vertices()[inner]
+            all_vertices = fabric.fabric_vertices()
+            keep = inner & (
+                _vertex_slopes(all_vertices, (ny, nx)) <= RESTING_SLOPE if draped else True
+            )
+            vertices = all_vertices[keep]
             points = np.column_stack([vertices[:, :2], vertices[:, 2] - rest])
             weight = LEVEL_WEIGHT if label == "level" else 1.0
             samples.append(ShapeSample(fabric.actuator_heights(), points, label, weight))
             progress(f"shape {label}: {points.shape[0]} fabric vertices")
     return samples
+
+
+def _vertex_slopes(vertices: FloatArray, shape: tuple[int, int]) -> FloatArray:
+    """The sheet's slope at each vertex of its (rows, cols) grid (central differences over
+    the neighbouring vertices, wherever the cloth has moved them)."""
+    grid = vertices.reshape(*shape, 3)
+    run_x = np.maximum(np.abs(np.gradient(grid[..., 0], axis=1)), 1e-6)
+    run_y = np.maximum(np.abs(np.gradient(grid[..., 1], axis=0)), 1e-6)
+    slope_x = np.gradient(grid[..., 2], axis=1) / run_x
+    slope_y = np.gradient(grid[..., 2], axis=0) / run_y
+    return np.hypot(slope_x, slope_y).reshape(-1)
 
 
 def _triple(values: tuple[float, float, float]) -> str:
@@ -316,16 +342,28 @@ def calibrate(
     progress: Progress = lambda message: None,
     executor: TrialExecutor | None = None,
     work_dir: Path | None = None,
+    fabric_config: FabricPlatformConfig | None = None,
+    command: str | None = None,
 ) -> Calibration:
-    """Fit the surface model to the fabric simulation of ``grid``: the static shapes here,
-    the objects' trajectory fits here too, or each as a trial on ``executor`` (its rows
-    under ``work_dir``, resumable; the same parameters, :func:`fit_objects_as_trials`)."""
+    """Fit the surface model to the fabric simulation of ``grid`` (on ``fabric_config``'s
+    sheet; default the fabric backend's default): the static shapes here, the objects'
+    trajectory fits here too, or each as a trial on ``executor`` (its rows under
+    ``work_dir``, resumable; the same parameters, :func:`fit_objects_as_trials`).
+
+    A draped sheet is fitted as one: its boundaries hang as the catenaries of its own
+    ``slack_ratio`` (not fitted), only the interior bump is, and it has no margin."""
     layout = Layout.from_grid(grid)
     config = config or SurfaceConfig()
+    fabric_config = fabric_config or FabricPlatformConfig()
+    sheet = fabric_config.fabric
+    base = SurfaceParams()
+    if isinstance(sheet, DrapedSheet):
+        base = SurfaceParams(margin_m=0.0, contact_offset_m=sheet.radius_m)
+        search = ShapeSearch.draped(sheet.slack_ratio)
     configs = shape_configurations(layout, seed, n_random)
-    samples = measure_fabric_shapes(layout, configs, progress)
+    samples = measure_fabric_shapes(layout, configs, progress, fabric_config)
     fitted = [sample for sample in samples if not sample.label.startswith(HELD_OUT)]
-    shape = fit_shape(layout, fitted, SurfaceParams(), search)
+    shape = fit_shape(layout, fitted, base, search)
     held_out = {
         sample.label: shape_rmse(layout, shape.params, sample)
         for sample in samples
@@ -339,13 +377,22 @@ def calibrate(
     params = shape.params
     if objects and executor is not None:
         params = fit_objects_as_trials(
-            grid, objects, params, config, executor, work_dir, calibration, progress
+            grid, objects, params, config, executor, work_dir, calibration, progress, fabric_config
         )
     elif objects:
-        params = _fit_objects_here(layout, objects, params, config, calibration, progress)
+        params = _fit_objects_here(
+            layout, objects, params, config, calibration, progress, fabric_config
+        )
     provenance = {
-        "made_by": f"mantagrid {mantagrid.__version__} `mantagrid surface calibrate --grid {grid}`",
-        "reference": "the MuJoCo fabric backend (FabricPlatform, default FabricPlatformConfig)",
+        "made_by": f"mantagrid {mantagrid.__version__} "
+        f"`{command or f'mantagrid surface calibrate --grid {grid}'}`",
+        "reference": "the MuJoCo fabric backend (FabricPlatform) on the "
+        + (
+            "default FabricPlatformConfig"
+            if fabric_config == FabricPlatformConfig()
+            else f"{sheet.kind} sheet of the config in fabric_config"
+        ),
+        "fabric_config": fabric_config.model_dump(mode="json"),
         "grid": grid,
         "seed": seed,
         "shape_samples": [label for label, _ in configs],
@@ -396,11 +443,12 @@ def _fit_objects_here(
     config: SurfaceConfig,
     calibration: Calibration,
     progress: Progress,
+    fabric_config: FabricPlatformConfig | None = None,
 ) -> SurfaceParams:
     """The objects' fits in this process, one after the other on one fabric platform."""
     from mantagrid.platform.fabric import FabricPlatform
 
-    with FabricPlatform(layout) as fabric:
+    with FabricPlatform(layout, fabric_config) as fabric:
         for name in objects:
             params, fit = _fit_one(layout, fabric, name, params, config)
             calibration.trajectories.append(fit)
@@ -418,7 +466,8 @@ def object_fit_trial(trial: Trial, runs_dir: Path) -> dict[str, Any]:
     base = SurfaceParams.model_validate(trial.params["params"])
     config = SurfaceConfig.model_validate(trial.params["config"])
     name = str(trial.params["object"])
-    with FabricPlatform(layout) as fabric:
+    fabric_config = FabricPlatformConfig.model_validate(trial.params["fabric_config"])
+    with FabricPlatform(layout, fabric_config) as fabric:
         params, fit = _fit_one(layout, fabric, name, base, config)
     friction = params.object_friction.get(fit.object_name)
     return {
@@ -444,6 +493,7 @@ def fit_objects_as_trials(
     work_dir: Path | None,
     calibration: Calibration,
     progress: Progress,
+    fabric_config: FabricPlatformConfig | None = None,
 ) -> SurfaceParams:
     """The objects' fits as trials on ``executor`` (rows under ``work_dir``), merged in
     the objects' order into ``params``: the parameters the one-process fit gives."""
@@ -456,6 +506,7 @@ def fit_objects_as_trials(
         "grid": grid,
         "params": params.model_dump(mode="json"),
         "config": config.model_dump(mode="json"),
+        "fabric_config": (fabric_config or FabricPlatformConfig()).model_dump(mode="json"),
     }
     definition = f"{mantagrid.__version__}+{config_digest(data)}"
     trials = [
@@ -533,5 +584,10 @@ def calibration_figure(calibration: Calibration, layout: Layout, path: Any) -> A
     ax.set_title("tilt ramp: x(t), fabric (solid) vs surface (dashed)")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("x (m)")
-    ax.legend(loc="best", fontsize=7)
+    if calibration.trajectories:
+        ax.legend(loc="best", fontsize=7)
+    else:
+        ax.text(
+            0.5, 0.5, "no object paths fitted", ha="center", va="center", transform=ax.transAxes
+        )
     return save_figure(fig, path)

@@ -1,7 +1,8 @@
 """``mantagrid surface``: the reduced-order surface backend's tools.
 
-- ``mantagrid surface calibrate [--grid 2x2] [--out FILE] [--objects a,b] [--quick]`` fits
-  the surface model to the fabric simulation (static shapes, then short object paths) and
+- ``mantagrid surface calibrate [--grid 2x2] [--out FILE] [--objects a,b] [--quick]
+  [--fabric-config FILE]`` fits the surface model to the fabric simulation (the default
+  sheet, or the one of a fabric config; static shapes, then short object paths) and
   writes the parameter file, a figure beside it (``FILE`` with ``.png``) and a summary;
   use the file with ``--backend surface --config FILE``. With ``--jobs N`` or ``--executor
   ray [--address A]`` each object's trajectory fit is a trial on that executor (its rows in
@@ -50,6 +51,7 @@ def calibrate(
     ] = 1,
     executor: ExecutorOption = "local",
     address: AddressOption = None,
+    fabric_config: FabricConfigOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""
@@ -74,6 +76,9 @@ def calibrate(
         names = [n for n in names if n in ("sphere", "puck")] or names[:1]
     for name in names:
         resolve_object(name)  # a clear error before minutes of simulation
+    from mantagrid.platform.fabric.config import load_config
+
+    sheet_config = None if fabric_config is None else load_config(fabric_config)
     search = (
         ShapeSearch(
             edge_profile_exponent=(0.6, 1.0),
@@ -104,10 +109,28 @@ def calibrate(
             progress=progress,
             executor=trials_on,
             work_dir=out.with_name(out.stem + "-fits") if as_trials else None,
+            fabric_config=sheet_config,
+            command=_calibrate_command(grid, objects, quick, seed, fabric_config),
         )
     path = save_params(result.params, out)
     figure = calibration_figure(result, layout, path.with_suffix(".png"))
     _print_calibration(result, path, figure, as_json)
+
+
+def _calibrate_command(
+    grid: str, objects: str, quick: bool, seed: int, fabric_config: Path | None
+) -> str:
+    """The command line that makes a parameter file, for its provenance."""
+    parts = ["mantagrid surface calibrate", f"--grid {grid}"]
+    if objects != DEFAULT_OBJECTS:
+        parts.append(f'--objects "{objects}"')
+    if quick:
+        parts.append("--quick")
+    if seed:
+        parts.append(f"--seed {seed}")
+    if fabric_config is not None:
+        parts.append(f"--fabric-config {fabric_config}")
+    return " ".join(parts)
 
 
 def validate(

@@ -39,9 +39,10 @@ def platform_fingerprint(backend: str, fabric: str = DEFAULT_FABRIC) -> str:
         text = FabricPlatformConfig.for_sheet(fabric).model_dump_json()
     elif backend == "surface":
         from mantagrid.platform.surface.config import SurfaceConfig
-        from mantagrid.surface.params import default_params
+        from mantagrid.surface.params import sheet_params
 
-        text = SurfaceConfig().model_dump_json() + default_params().model_dump_json()
+        params = sheet_params("draped" if fabric == "draped" else "taut")
+        text = SurfaceConfig().model_dump_json() + params.model_dump_json()
     else:
         text = backend
     return hashlib.sha1(text.encode()).hexdigest()[:10]

@@ -120,11 +120,18 @@ def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
 
 
 def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    _only("surface", options, ("config",))
+    """``config``: a surface parameter file; ``fabric``: the sheet whose shipped parameters
+    to use (``taut``, the default, or ``draped``). Not both."""
+    _only("surface", options, ("config", "fabric"))
     from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+    from mantagrid.surface.params import sheet_params
 
-    path = options.get("config")
-    return SurfacePlatform(layout, SurfaceConfig(params_file=path) if path else None)
+    path, sheet = options.get("config"), options.get("fabric")
+    if path is not None and sheet is not None:
+        raise ConfigError("give the surface backend --fabric or --config, not both")
+    if path is not None:
+        return SurfacePlatform(layout, SurfaceConfig(params_file=path))
+    return SurfacePlatform(layout, params=None if sheet is None else sheet_params(sheet))
 
 
 def _mock(layout: Layout, options: Mapping[str, Any]) -> Platform:

@@ -29,14 +29,15 @@ SHEET_TUNINGS: Mapping[str, str | None] = {"taut": None, "draped": "control-drap
 
 @runtime_checkable
 class SheetPlatform(Protocol):
-    """A platform that says which sheet it simulates (the fabric backend does)."""
+    """A platform that says which sheet it simulates (the fabric backend does, and the
+    surface backend: the sheet its parameters were fitted to)."""
 
     @property
     def sheet(self) -> str: ...
 
 
 def platform_sheet(platform: object) -> str | None:
-    """The sheet kind of a platform, None where it has none (surface, mock, hardware)."""
+    """The sheet kind of a platform, None where it has none (mock, hardware)."""
     return platform.sheet if isinstance(platform, SheetPlatform) else None
 
 

@@ -25,6 +25,9 @@ from mantagrid.surface.shape import SurfaceShape
 FloatArray = NDArray[np.float64]
 
 _LINEAR = ("inner_edge_sag_m", "outer_edge_sag_m", "interior_sag_m")
+_DRAPED_LINEAR = ("interior_sag_m",)
+"""With ``slack_ratio`` set the boundaries hang as catenaries of the sheet's cloth (not
+fitted); only the interior bump is, of either sign."""
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,14 @@ class ShapeSearch:
     interior_profile_exponent: Sequence[float] = (0.25, 0.4, 0.6, 0.8, 1.0)
     stretch_gain: Sequence[float] = (0.0, 10.0, 20.0, 40.0, 60.0, 90.0, 130.0, 200.0, 300.0)
     cross_stretch: Sequence[float] = (0.0, 0.5, 1.0)
+    slack_ratio: Sequence[float | None] = (None,)
+    """None: the taut sheet's fitted edge sags; a ratio: the draped sheet's catenaries."""
+
+    @classmethod
+    def draped(cls, slack_ratio: float) -> ShapeSearch:
+        """The search for a draped sheet of this slack: parabolic profiles (the fast
+        polynomial form), the catenaries of its cloth; only the interior is fitted."""
+        return cls((1.0,), (1.0,), (0.0,), (0.0,), (slack_ratio,))
 
 
 @dataclass(frozen=True)
@@ -81,12 +92,14 @@ def fit_shape(
     zero: dict[str, float] = {name: 0.0 for name in _LINEAR}
     best: tuple[float, SurfaceParams] | None = None
     plane_rmse = float("nan")
-    for edge_p, interior_p, gain, cross in itertools.product(
+    for edge_p, interior_p, gain, cross, slack in itertools.product(
         search.edge_profile_exponent,
         search.interior_profile_exponent,
         search.stretch_gain,
         search.cross_stretch,
+        search.slack_ratio,
     ):
+        linear = _LINEAR if slack is None else _DRAPED_LINEAR
         trial = base.model_copy(
             update={
                 **zero,
@@ -94,22 +107,31 @@ def fit_shape(
                 "interior_profile_exponent": interior_p,
                 "stretch_gain": gain,
                 "cross_stretch": cross,
+                "slack_ratio": slack,
             }
         )
-        plane = np.concatenate([_heights(layout, trial, s) for s in samples])
+        plane_of = SurfaceParams.model_validate(
+            {**trial.model_dump(), "slack_ratio": None}
+        )  # the bilinear patches alone
         if not np.isfinite(plane_rmse):
+            plane = np.concatenate([_heights(layout, plane_of, s) for s in samples])
             plane_rmse = float(np.sqrt(np.mean((root_w * (measured - plane)) ** 2)))
+        fixed = np.concatenate([_heights(layout, trial, s) for s in samples])
         columns = []
-        for name in _LINEAR:
+        for name in linear:
             unit = trial.model_copy(update={name: 1.0})
-            columns.append(plane - np.concatenate([_heights(layout, unit, s) for s in samples]))
-        basis = np.stack(columns, axis=1)  # z = plane - basis @ coefficients
-        coefficients = _nonnegative_lstsq(basis * root_w[:, None], (plane - measured) * root_w)
-        residual = (plane - basis @ coefficients - measured) * root_w
+            columns.append(fixed - np.concatenate([_heights(layout, unit, s) for s in samples]))
+        basis = np.stack(columns, axis=1)  # z = fixed - basis @ coefficients
+        signed = len(linear) == 1  # the draped interior may be of either sign
+        weighted = (basis * root_w[:, None], (fixed - measured) * root_w)
+        coefficients = (
+            np.linalg.lstsq(*weighted, rcond=None)[0] if signed else _nonnegative_lstsq(*weighted)
+        )
+        residual = (fixed - basis @ coefficients - measured) * root_w
         rmse = float(np.sqrt(np.mean(residual**2)))
         if best is None or rmse < best[0]:
             fitted = trial.model_copy(
-                update={name: float(v) for name, v in zip(_LINEAR, coefficients, strict=True)}
+                update={name: float(v) for name, v in zip(linear, coefficients, strict=True)}
             )
             best = (rmse, SurfaceParams.model_validate(fitted.model_dump()))
     assert best is not None

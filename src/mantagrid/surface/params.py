@@ -18,10 +18,13 @@ from mantagrid.configuration import ConfigModel, read_yaml, validate
 from mantagrid.errors import ConfigError
 
 DEFAULT_PARAMS_PATH = "data/surface-2x2.yaml"
+SHEET_PARAMS_PATHS = {"taut": DEFAULT_PARAMS_PATH, "draped": "data/surface-draped-2x2.yaml"}
+"""The shipped parameters per fabric sheet: the taut sheet's, and the draped sheet's (fitted
+to the fabric's draped sheet as calibrated against the paper, ``fabric-draped-fitted.yaml``)."""
 
 
 class SurfaceParams(ConfigModel):
-    """The sag of the draped sheet and the corrections that make objects move like on it.
+    """The sag of the sheet and the corrections that make objects move like on it.
 
     Sag is measured downwards from the plane through a module's corners (metres). Each
     boundary between two actuators hangs as a parabola of depth ``inner_edge_sag_m`` (a
@@ -34,7 +37,14 @@ class SurfaceParams(ConfigModel):
 
     inner_edge_sag_m: float = Field(0.022, ge=0.0, le=0.2)
     outer_edge_sag_m: float = Field(0.002, ge=0.0, le=0.2)
-    interior_sag_m: float = Field(0.005, ge=0.0, le=0.2)
+    interior_sag_m: float = Field(
+        0.005,
+        ge=-0.5,
+        le=0.5,
+        description="depth of the interior bump at a module's centre, added to the blend of "
+        "its four boundaries (negative: the centre hangs less deep than that blend, as a "
+        "draped sheet's does)",
+    )
     edge_profile_exponent: float = Field(
         1.0, gt=0.0, le=4.0, description="edge sag shape (4t(1-t))^p; 1 is a parabola"
     )
@@ -42,6 +52,16 @@ class SurfaceParams(ConfigModel):
         1.0, gt=0.0, le=4.0, description="interior bump shape; below 1 is flatter at the top"
     )
     stretch_gain: float = Field(30.0, ge=0.0, le=1000.0)
+    slack_ratio: float | None = Field(
+        None,
+        gt=1.0,
+        le=3.0,
+        description="cloth length per module pitch of a draped sheet: every boundary then "
+        "hangs as the catenary of that much cloth through its two actuator tops (its depth "
+        "below the chord from the actuators' heights, the edge sags and stretch_gain "
+        "unused), and the interior bump shrinks with the module's boundaries; None: the "
+        "taut sheet's fitted edge sags, tightened by exp(-stretch_gain * strain)",
+    )
     cross_stretch: float = Field(
         0.5, ge=0.0, le=1.0, description="share of the neighbouring modules' strain in a boundary's"
     )
@@ -89,9 +109,19 @@ def load_params(path: str | Path) -> SurfaceParams:
 
 
 def default_params() -> SurfaceParams:
-    """The calibrated parameters shipped with the package (2x2 paper geometry)."""
-    text = resources.files("mantagrid").joinpath(DEFAULT_PARAMS_PATH).read_text()
-    return validate(SurfaceParams, yaml.safe_load(text), f"mantagrid/{DEFAULT_PARAMS_PATH}")
+    """The calibrated parameters shipped with the package (2x2 paper geometry, taut sheet)."""
+    return sheet_params("taut")
+
+
+def sheet_params(sheet: str) -> SurfaceParams:
+    """The shipped parameters fitted to the fabric's ``sheet`` (``taut`` or ``draped``)."""
+    path = SHEET_PARAMS_PATHS.get(sheet)
+    if path is None:
+        raise ConfigError(
+            f"no surface parameters for the sheet {sheet!r}; known: {', '.join(SHEET_PARAMS_PATHS)}"
+        )
+    text = resources.files("mantagrid").joinpath(path).read_text()
+    return validate(SurfaceParams, yaml.safe_load(text), f"mantagrid/{path}")
 
 
 def save_params(params: SurfaceParams, path: str | Path) -> Path:

@@ -73,6 +73,11 @@ class SurfaceShape:
                 mean_v[r * (cols + 1) + c, m] = mean_v[r * (cols + 1) + c + 1, m] = 1.0
         self._mean_h = mean_h / mean_h.sum(axis=1, keepdims=True)
         self._mean_v = mean_v / mean_v.sum(axis=1, keepdims=True)
+        self._level_sag = (
+            0.0
+            if params.slack_ratio is None
+            else float(catenary_mid_sag(layout.pitch_m, params.slack_ratio * layout.pitch_m, 0.0))
+        )
 
     # ------------------------------------------------------------------ sags
     def corner_grid(self, actuator_heights: ArrayLike) -> FloatArray:
@@ -102,6 +107,8 @@ class SurfaceShape:
 
     def _sags_of(self, grid: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The sags of a (..., rows + 1, cols + 1) grid of heights."""
+        if self.params.slack_ratio is not None:
+            return self._catenary_sags(grid)
         inv_pitch = 1.0 / self.layout.pitch_m
         gain = self.params.stretch_gain
         dh = (grid[..., :, 1:] - grid[..., :, :-1]) * inv_pitch  # along x: (rows+1, cols)
@@ -135,6 +142,21 @@ class SurfaceShape:
         sag_v = self._base_v * np.exp(-gain * strain_v)
         sag_i = self.params.interior_sag_m * np.exp(-gain * strain_m)
         return sag_h, sag_v, sag_i
+
+    def _catenary_sags(self, grid: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The sags of a draped sheet (``slack_ratio`` set) for a (..., rows + 1, cols + 1)
+        grid of heights: each boundary's catenary depth below its chord at mid-span; the
+        interior bump scaled by the mean of its module's four boundaries' depth relative to
+        level."""
+        pitch = self.layout.pitch_m
+        cloth = float(self.params.slack_ratio or 1.0) * pitch
+        sag_h = catenary_mid_sag(pitch, cloth, grid[..., :, 1:] - grid[..., :, :-1])
+        sag_v = catenary_mid_sag(pitch, cloth, grid[..., 1:, :] - grid[..., :-1, :])
+        level = self._level_sag
+        shrink = (
+            sag_h[..., :-1, :] + sag_h[..., 1:, :] + sag_v[..., :, :-1] + sag_v[..., :, 1:]
+        ) * (0.25 / level if level > 0.0 else 0.0)
+        return sag_h, sag_v, self.params.interior_sag_m * shrink
 
     # ------------------------------------------------------------------ heights
     def height(
@@ -275,7 +297,7 @@ class SurfaceShape:
         sag = along_u * eu + along_v * ev
         dsag_du = along_u * deu + (s_right - s_left) * ev
         dsag_dv = (s_bottom - s_top) * eu + along_v * dev
-        if params.interior_sag_m > 0.0:
+        if params.interior_sag_m != 0.0:
             s_in = sag_i[module]
             if params.interior_profile_exponent == params.edge_profile_exponent:
                 bu, dbu, bv, dbv = eu, deu, ev, dev
@@ -373,7 +395,7 @@ class SurfaceShape:
         sag = along_u * eu + along_v * ev
         dsag_du = along_u * deu + (s_right - s_left) * ev
         dsag_dv = (s_bottom - s_top) * eu + along_v * dev
-        if params.interior_sag_m > 0.0:
+        if params.interior_sag_m != 0.0:
             s_in = sag_i[module]
             bu, dbu = _scalar_profile(u, params.interior_profile_exponent)
             bv, dbv = _scalar_profile(v, params.interior_profile_exponent)
@@ -411,3 +433,27 @@ def _scalar_profile(t: float, exponent: float) -> tuple[float, float]:
     safe = max(base, 1e-12)
     value = safe**exponent
     return value, exponent * value / safe * slope
+
+
+def catenary_mid_sag(span_m: float, cloth_m: float, rise_m: ArrayLike) -> FloatArray:
+    """How far below its chord, at mid-span, a cable of length ``cloth_m`` hangs between two
+    points ``span_m`` apart horizontally and ``rise_m`` apart vertically (either sign):
+    the catenary ``a cosh((s - s0) / a) + C`` through both points. Zero where the cloth is
+    too short to sag (taut).
+
+    The parameter ``a`` solves ``2 a sinh(span / 2a) = sqrt(cloth^2 - rise^2)`` (Newton's
+    method on ``x = span / 2a``, from the series start ``x = sqrt(6 (r - 1))``); then
+    ``sinh(m) = -rise / (2 a sinh x)`` places the lowest point, and the curve at mid-span is
+    ``a (cosh m - cosh(m - x))`` below the first point.
+    """
+    rise = np.asarray(rise_m, dtype=float)
+    ratio = np.sqrt(np.maximum(cloth_m * cloth_m - rise * rise, 0.0)) / span_m
+    slack = ratio > 1.0 + 1e-12
+    r = np.where(slack, ratio, 1.0 + 1e-6)
+    x = np.sqrt(6.0 * (r - 1.0))
+    for _ in range(8):  # sinh(x) - r x = 0, convex and increasing beyond its root
+        x = x - (np.sinh(x) - r * x) / (np.cosh(x) - r)
+    a = span_m / (2.0 * x)
+    m = np.arcsinh(-rise / (2.0 * a * np.sinh(x)))
+    sag = -0.5 * rise - a * (np.cosh(m) - np.cosh(m - x))
+    return np.where(slack, sag, 0.0)

@@ -59,10 +59,11 @@ def validation_trials(options: ExperimentOptions) -> list[Trial]:
     """Every case on both backends (the fabric with the ``--fabric`` sheet); a row made on
     other physics (another sheet, other defaults) runs again."""
     sheet, label, physics = _fabric_side(options)
+    surface_sheet = {"fabric": "draped"} if _is_draped(options) else {}
     trials = []
     for case, params in cases(options):
         for backend in BACKENDS:
-            extra = sheet if backend == "fabric" else {}
+            extra = sheet if backend == "fabric" else surface_sheet
             prefix = label if backend == "fabric" else backend
             full = {**params, "case": case, "backend": backend, **extra}
             parts = (_definition(params), physics[backend], tuning_digest(full))
@@ -70,10 +71,22 @@ def validation_trials(options: ExperimentOptions) -> list[Trial]:
     return trials
 
 
+def _is_draped(options: ExperimentOptions) -> bool:
+    """Whether the fabric side runs a draped sheet: the surface side then runs the
+    parameters fitted to the draped sheet."""
+    if options.fabric_config is not None:
+        from mantagrid.platform.fabric.config import load_config
+
+        return load_config(options.fabric_config).fabric.kind == "draped"
+    return options.fabric == "draped"
+
+
 def _fabric_side(options: ExperimentOptions) -> tuple[dict[str, Any], str, dict[str, str]]:
     """The fabric trials' extra params (the ``--fabric`` sheet or the ``--fabric-config``
     file's whole config), their key prefix, and each backend's physics fingerprint."""
     physics = {backend: platform_fingerprint(backend, options.fabric) for backend in BACKENDS}
+    if _is_draped(options):
+        physics["surface"] = platform_fingerprint("surface", "draped")
     if options.fabric_config is not None:
         from mantagrid.platform.fabric.config import load_config
 

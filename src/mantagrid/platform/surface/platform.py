@@ -93,6 +93,12 @@ class SurfacePlatform(MujocoPlatform):
             self._built = build_surface_model(self.layout, self.config, self.params, ())
         return self._built
 
+    @property
+    def sheet(self) -> str:
+        """The fabric sheet the surface stands for: ``draped`` when its boundaries hang as
+        catenaries (``slack_ratio`` set), else ``taut``; the control tuning follows it."""
+        return "taut" if self.params.slack_ratio is None else "draped"
+
     def describe(self) -> dict[str, Any]:
         info = super().describe()
         info["surface"] = self.config.model_dump(mode="json")
