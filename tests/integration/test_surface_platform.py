@@ -9,6 +9,7 @@ import pytest
 
 pytest.importorskip("mujoco")
 
+from mantagrid.errors import ConfigError
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object, with_name
 from mantagrid.platform.base import Observation, PlacedObject, Scene
@@ -17,7 +18,6 @@ from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 from mantagrid.platform.tracking import TrackerConfig
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
-from mantagrid.errors import ConfigError
 from mantagrid.surface import SurfaceParams, default_params, save_params
 from mantagrid.surface.params import sheet_params
 

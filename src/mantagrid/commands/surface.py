@@ -81,8 +81,6 @@ def calibrate(
     sheet_config = None if fabric_config is None else load_config(fabric_config)
     search = (
         ShapeSearch(
-            edge_profile_exponent=(0.6, 1.0),
-            interior_profile_exponent=(0.6, 1.0),
             stretch_gain=(0.0, 40.0, 90.0),
             cross_stretch=(0.0, 1.0),
         )
