@@ -67,8 +67,9 @@ def test_directional_quick_rows_are_not_taken_for_full_ones() -> None:
 @pytest.mark.sim
 def test_surface_validation_on_a_fabric_config_keeps_its_fabric_rows_apart(tmp_path: Path) -> None:
     """``surface validate --fabric-config FILE``: the fabric trials carry the file's whole
-    config and its hash (key and definition) and the draped sheet's tuning hash; the surface
-    trials are the same as on the default sheet (their rows are shared)."""
+    config and its hash (key and definition) and the draped sheet's tuning hash; against a
+    draped sheet the surface trials run the surface's draped parameters and tuning, under
+    keys of their own."""
     from mantagrid.experiments.surface_validation import EXPERIMENT
     from mantagrid.experiments.trials import sheet_of, tuning_digest
 
@@ -79,7 +80,12 @@ def test_surface_validation_on_a_fabric_config_keeps_its_fabric_rows_apart(tmp_p
     assert len(on_file) == len(plain)
     for trial in on_file:
         if trial.params["backend"] == "surface":
-            assert trial == plain[trial.key]
+            assert trial.key.startswith("surface-draped-") and trial.key not in plain
+            taut = plain[trial.key.replace("surface-draped-", "surface-")]
+            assert trial.params == {**taut.params, "fabric": "draped"}
+            assert sheet_of(trial.params) == "draped"
+            assert trial.definition != taut.definition
+            assert trial_backend_options(trial) == {"fabric": "draped"}
             continue
         assert trial.key.startswith("fabric-cfg-") and trial.key not in plain
         assert trial.params["fabric_config"]["fabric"]["slack_ratio"] == 1.3

@@ -9,11 +9,46 @@ cross_stretch: 0.0
 margin_m: 0.0
 margin_droop: 2.0
 contact_offset_m: 0.01
-linear_damping_per_s: {}
+linear_damping_per_s:
+  sphere: 0.0
+  egg: 8.0
+  apple: 0.14544492989653057
+  dice: 8.0
+  cube: 8.0
+  puck: 8.0
+  cylinder: 8.0
 default_linear_damping_per_s: 0.0
-object_friction: {}
+object_friction:
+  sphere:
+  - 0.5
+  - 0.005
+  - 0.00507105490202919
+  egg:
+  - 0.5
+  - 0.005
+  - 0.01
+  apple:
+  - 0.5
+  - 0.005
+  - 0.005250169306806042
+  dice:
+  - 0.8
+  - 0.005
+  - 0.002
+  cube:
+  - 0.7878040718663251
+  - 0.005
+  - 0.002
+  puck:
+  - 0.8
+  - 0.005
+  - 0.002
+  cylinder:
+  - 0.8
+  - 0.005
+  - 0.002
 provenance:
-  made_by: mantagrid 0.4.0 `mantagrid surface calibrate --grid 2x2 --objects "" --fabric-config
+  made_by: mantagrid 0.4.0 `mantagrid surface calibrate --grid 2x2 --fabric-config
     src/mantagrid/data/fabric-draped-fitted.yaml`
   reference: the MuJoCo fabric backend (FabricPlatform) on the draped sheet of the
     config in fabric_config
@@ -89,4 +124,67 @@ provenance:
     held-out random 0: 0.05133
     held-out random 1: 0.0716
     held-out random 2: 0.03039
-  trajectories: []
+  trajectories:
+  - object: sphere
+    ramp_slope: 0.4
+    damping_per_s: 0.0
+    friction:
+    - 0.5
+    - 0.005
+    - 0.005071
+    path_rmse_catalogue_m: 0.0703
+    path_rmse_fitted_m: 0.0261
+  - object: egg
+    ramp_slope: 0.4
+    damping_per_s: 8.0
+    friction:
+    - 0.5
+    - 0.005
+    - 0.01
+    path_rmse_catalogue_m: 0.0487
+    path_rmse_fitted_m: 0.0463
+  - object: apple
+    ramp_slope: 0.4
+    damping_per_s: 0.1454
+    friction:
+    - 0.5
+    - 0.005
+    - 0.00525
+    path_rmse_catalogue_m: 0.2106
+    path_rmse_fitted_m: 0.0414
+  - object: dice
+    ramp_slope: 0.4
+    damping_per_s: 8.0
+    friction:
+    - 0.8
+    - 0.005
+    - 0.002
+    path_rmse_catalogue_m: 0.0813
+    path_rmse_fitted_m: 0.0418
+  - object: cube
+    ramp_slope: 0.4
+    damping_per_s: 8.0
+    friction:
+    - 0.7878
+    - 0.005
+    - 0.002
+    path_rmse_catalogue_m: 0.0801
+    path_rmse_fitted_m: 0.0368
+  - object: puck
+    ramp_slope: 0.4
+    damping_per_s: 8.0
+    friction:
+    - 0.8
+    - 0.005
+    - 0.002
+    path_rmse_catalogue_m: 0.073
+    path_rmse_fitted_m: 0.038
+  - object: cylinder
+    ramp_slope: 0.4
+    damping_per_s: 8.0
+    friction:
+    - 0.8
+    - 0.005
+    - 0.002
+    path_rmse_catalogue_m: 0.047
+    path_rmse_fitted_m: 0.0467

@@ -110,8 +110,13 @@ def _on_backend(
 
 
 def sheet_of(params: Mapping[str, Any]) -> str | None:
-    """The sheet kind trial params run on (``taut``, ``draped``), None off the fabric."""
-    if str(params.get("backend", DEFAULT_BACKEND)) not in (DEFAULT_BACKEND, "sim"):
+    """The sheet kind trial params run on (``taut``, ``draped``): the fabric's, or the one
+    whose fitted parameters the surface backend runs (None without one, and off both)."""
+    backend = str(params.get("backend", DEFAULT_BACKEND))
+    if backend == "surface":
+        sheet = params.get("fabric")
+        return None if sheet is None else str(sheet)
+    if backend not in (DEFAULT_BACKEND, "sim"):
         return None
     config = params.get("fabric_config")
     if isinstance(config, Mapping):

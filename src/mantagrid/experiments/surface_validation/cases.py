@@ -56,15 +56,18 @@ def cases(options: ExperimentOptions) -> list[tuple[str, dict[str, Any]]]:
 
 
 def validation_trials(options: ExperimentOptions) -> list[Trial]:
-    """Every case on both backends (the fabric with the ``--fabric`` sheet); a row made on
-    other physics (another sheet, other defaults) runs again."""
+    """Every case on both backends (the fabric with the ``--fabric`` sheet or config; the
+    surface with the parameters of that sheet, keyed ``surface-draped-`` for a draped one);
+    a row made on other physics (another sheet, other defaults) runs again."""
     sheet, label, physics = _fabric_side(options)
-    surface_sheet = {"fabric": "draped"} if _is_draped(options) else {}
+    draped = _is_draped(options)
+    surface_sheet = {"fabric": "draped"} if draped else {}
+    surface_label = "surface-draped" if draped else "surface"
     trials = []
     for case, params in cases(options):
         for backend in BACKENDS:
             extra = sheet if backend == "fabric" else surface_sheet
-            prefix = label if backend == "fabric" else backend
+            prefix = label if backend == "fabric" else surface_label
             full = {**params, "case": case, "backend": backend, **extra}
             parts = (_definition(params), physics[backend], tuning_digest(full))
             trials.append(Trial(f"{prefix}-{case}", full, 0, "+".join(p for p in parts if p)))
