@@ -89,7 +89,7 @@ def patch_values(
     ``u`` and ``[c, 2]`` in ``v`` (``u`` grows with x, ``v`` against y, both over one
     pitch). Points beyond the actuator grid are evaluated at the nearest grid
     point; ``out_x``, ``out_y`` say how far beyond they are (metres, 0 inside), for
-    :func:`apply_margin`. With ``block`` (each point's block, for instance the physics
+    :meth:`SurfaceShape.apply_margin`. With ``block`` (each point's block, for instance the physics
     step it belongs to), ``coeffs`` is (blocks, modules, channels, 3, 3).
     """
     layout = shape.layout
@@ -143,37 +143,10 @@ def evaluate_patches(
     margin beyond the actuator grid as :class:`SurfaceShape` gives it."""
     values, out_x, out_y = patch_values(shape, coeffs[:, None], x, y)
     inv_pitch = 1.0 / shape.layout.pitch_m
-    return apply_margin(
-        shape,
+    return shape.apply_margin(
         values[0, 0],
         values[0, 1] * inv_pitch,
         values[0, 2] * -inv_pitch,
         out_x,
         out_y,
     )
-
-
-def apply_margin(
-    shape: SurfaceShape,
-    z: FloatArray,
-    grad_x: FloatArray,
-    grad_y: FloatArray,
-    out_x: FloatArray,
-    out_y: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray, BoolArray]:
-    """Height, slopes and on-sheet mask with the sheet's skirt beyond the actuator grid:
-    the height falls by ``margin_droop`` per metre outwards, and past ``margin_m`` there
-    is no sheet."""
-    beyond = (out_x != 0.0) | (out_y != 0.0)
-    if not beyond.any():
-        return z, grad_x, grad_y, np.ones(z.shape, dtype=bool)
-    params = shape.params
-    outside = np.hypot(out_x, out_y)
-    safe = np.where(beyond, outside, 1.0)
-    droop = params.margin_droop
-    z = z - droop * outside
-    grad_x = np.where(out_x == 0.0, grad_x, 0.0) - droop * out_x / safe
-    grad_y = np.where(out_y == 0.0, grad_y, 0.0) + droop * out_y / safe
-    reach = params.margin_m + 1e-9
-    on_sheet = (np.abs(out_x) <= reach) & (np.abs(out_y) <= reach)
-    return z, grad_x, grad_y, on_sheet

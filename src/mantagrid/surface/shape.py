@@ -254,7 +254,7 @@ class SurfaceShape:
         z = plane - sag
         grad_x = (dplane_du - dsag_du) * (1.0 / pitch)
         grad_y = (dsag_dv - dplane_dv) * (1.0 / pitch)
-        z, grad_x, grad_y, on_sheet = self._margin(
+        z, grad_x, grad_y, on_sheet = self.apply_margin(
             z, grad_x, grad_y, beyond_c * pitch, beyond_r * pitch
         )
         result = (
@@ -309,7 +309,7 @@ class SurfaceShape:
             dsag_dv = dsag_dv + s_in * bu * dbv
         return sag, dsag_du, dsag_dv
 
-    def _margin(
+    def apply_margin(
         self,
         z: FloatArray,
         grad_x: FloatArray,

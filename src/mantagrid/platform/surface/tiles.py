@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mantagrid.surface.polynomial import apply_margin, patch_coefficients, patch_values
+from mantagrid.surface.polynomial import patch_coefficients, patch_values
 from mantagrid.surface.shape import FloatArray, SurfaceShape
 
 PARKED_Z = -10.0
@@ -139,8 +139,7 @@ class TilePlanner:
             self._coeffs = coeffs[-1]
             self._coeff_heights = end_heights.copy()
         inv_pitch = 1.0 / self.shape.layout.pitch_m
-        z, grad_x, grad_y, on_sheet = apply_margin(
-            self.shape,
+        z, grad_x, grad_y, on_sheet = self.shape.apply_margin(
             values[0, 0],
             values[0, 1] * inv_pitch,
             values[0, 2] * -inv_pitch,
