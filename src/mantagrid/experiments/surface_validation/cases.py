@@ -59,8 +59,7 @@ def validation_trials(options: ExperimentOptions) -> list[Trial]:
     """Every case on both backends (the fabric with the ``--fabric`` sheet or config; the
     surface with the parameters of that sheet, keyed ``surface-draped-`` for a draped one);
     a row made on other physics (another sheet, other defaults) runs again."""
-    sheet, label, physics = _fabric_side(options)
-    draped = _is_draped(options)
+    sheet, label, physics, draped = _fabric_side(options)
     surface_sheet = {"fabric": "draped"} if draped else {}
     surface_label = "surface-draped" if draped else "surface"
     trials = []
@@ -74,31 +73,33 @@ def validation_trials(options: ExperimentOptions) -> list[Trial]:
     return trials
 
 
-def _is_draped(options: ExperimentOptions) -> bool:
-    """Whether the fabric side runs a draped sheet: the surface side then runs the
-    parameters fitted to the draped sheet."""
-    if options.fabric_config is not None:
-        from mantagrid.platform.fabric.config import load_config
-
-        return load_config(options.fabric_config).fabric.kind == "draped"
-    return options.fabric == "draped"
-
-
-def _fabric_side(options: ExperimentOptions) -> tuple[dict[str, Any], str, dict[str, str]]:
+def _fabric_side(
+    options: ExperimentOptions,
+) -> tuple[dict[str, Any], str, dict[str, str], bool]:
     """The fabric trials' extra params (the ``--fabric`` sheet or the ``--fabric-config``
-    file's whole config), their key prefix, and each backend's physics fingerprint."""
+    file's whole config), their key prefix, each backend's physics fingerprint, and whether
+    the sheet is draped (the surface side then runs the parameters fitted to a draped
+    sheet)."""
     physics = {backend: platform_fingerprint(backend, options.fabric) for backend in BACKENDS}
-    if _is_draped(options):
-        physics["surface"] = platform_fingerprint("surface", "draped")
     if options.fabric_config is not None:
         from mantagrid.platform.fabric.config import load_config
 
-        data = load_config(options.fabric_config).model_dump(mode="json")
+        config = load_config(options.fabric_config)
+        data = config.model_dump(mode="json")
         digest = config_digest(data)
-        return {"fabric_config": data}, f"fabric-cfg-{digest}", {**physics, "fabric": digest}
+        draped = config.fabric.kind == "draped"
+        if draped:
+            physics["surface"] = platform_fingerprint("surface", "draped")
+        return (
+            {"fabric_config": data},
+            f"fabric-cfg-{digest}",
+            {**physics, "fabric": digest},
+            draped,
+        )
+    draped = options.fabric == "draped"
     if options.fabric == DEFAULT_FABRIC:
-        return {}, "fabric", physics
-    return {"fabric": options.fabric}, f"fabric-{options.fabric}", physics
+        return {}, "fabric", physics, draped
+    return {"fabric": options.fabric}, f"fabric-{options.fabric}", physics, draped
 
 
 def _definition(params: Mapping[str, Any]) -> str:

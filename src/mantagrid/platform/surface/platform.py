@@ -186,20 +186,15 @@ class SurfacePlatform(MujocoPlatform):
             data.qacc.reshape(-1, 6)[:, :3],
         )
         capture = self._frames_to_capture(steps, tracker)
-        if plan.positions.shape[1]:
-            mocap_pos = data.mocap_pos
-            mocap_quat = data.mocap_quat
-            for j, (pos, quat) in enumerate(zip(plan.positions, plan.quaternions, strict=True)):
-                mocap_pos[:] = pos
-                mocap_quat[:] = quat
-                mujoco.mj_step(model, data)
-                if capture[j]:
-                    self._capture()
-        else:
-            for j in range(steps):
-                mujoco.mj_step(model, data)
-                if capture[j]:
-                    self._capture()
+        tiles = plan.positions.shape[1] > 0  # no objects: no tiles to place
+        mocap_pos, mocap_quat = data.mocap_pos, data.mocap_quat
+        for j in range(steps):
+            if tiles:
+                mocap_pos[:] = plan.positions[j]
+                mocap_quat[:] = plan.quaternions[j]
+            mujoco.mj_step(model, data)
+            if capture[j]:
+                self._capture()
         self._heights = plan.end_heights
         self._rates = plan.end_rates
 
