@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,8 +18,9 @@ from mantagrid.control.position import (
     gains_for,
     plane_normal,
     tilt_commands,
+    well_shift_per_rad,
 )
-from mantagrid.errors import ConfigError
+from mantagrid.errors import ConfigError, ControlError
 from mantagrid.layout import Layout
 from mantagrid.objects import CATALOGUE
 
@@ -207,3 +209,76 @@ def test_unknown_module_is_refused() -> None:
 
     with pytest.raises(LayoutError):
         PositionController(Layout.from_grid("2x2"), 4)
+
+
+def _rest_of_a_point_load(span: float, length: float, rise: float) -> float:
+    """Brute force: where a point load rests on an inextensible string of ``length`` hung
+    from (0, 0) and (span, rise): the lowest point of the set the string can reach."""
+    xs = np.linspace(0.0, span, 20001)
+    lowest: list[float] = []
+    for x in xs:
+        low, high = -2.0 * length, min(0.0, rise)  # bisection on the string's length at x
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            used = math.hypot(x, mid) + math.hypot(span - x, rise - mid)
+            low, high = (mid, high) if used > length else (low, mid)
+        lowest.append(high)
+    return float(xs[int(np.argmin(lowest))])
+
+
+@pytest.mark.parametrize("slack", [1.1, 1.3])
+def test_the_well_moves_as_a_point_load_on_a_slack_cloth(slack: float) -> None:
+    span = 0.5
+    tilt = 0.05  # rad: one support raised by span * tan(tilt)
+    rise = span * math.tan(tilt)
+    level = _rest_of_a_point_load(span, slack * span, 0.0)
+    raised = _rest_of_a_point_load(span, slack * span, rise)
+    assert level == pytest.approx(span / 2, abs=1e-4)
+    # raising the far support moves the rest point away from it (towards x = 0)
+    shift = level - raised
+    assert shift == pytest.approx(well_shift_per_rad(slack, span) * tilt, rel=0.02)
+
+
+def test_a_taut_sheet_has_no_well_and_bad_geometry_is_refused() -> None:
+    assert well_shift_per_rad(1.0, 0.5) == math.inf
+    assert well_shift_per_rad(1.2, 0.5) > well_shift_per_rad(
+        1.3, 0.5
+    )  # a shallower well moves further
+    with pytest.raises(ControlError):
+        well_shift_per_rad(0.9, 0.5)
+    with pytest.raises(ControlError):
+        well_shift_per_rad(1.2, 0.0)
+
+
+def test_the_well_feedforward_tilts_towards_an_off_centre_target_and_not_at_the_centre() -> None:
+    layout = Layout(2, 2)
+    gains = PositionGains(dither_m=0.0, kp=0.0, ki=0.0, kd=0.0, well_shift_m_per_rad=0.3)
+    cx, cy = layout.module_center(3)
+    centred = PositionController(layout, 3, gains)
+    step = centred.step((cx, cy), (cx, cy))
+    assert (step.theta_zx, step.theta_zy) == (0.0, 0.0)
+    controller = PositionController(
+        layout, 3, gains.model_copy(update={"max_tilt_rate_rad_s": 10.0})
+    )
+    step = controller.step((cx, cy), (cx + 0.03, cy - 0.03))
+    # the well's bottom goes under the target: the +x corners lower, the -y corners lower
+    assert step.theta_zx == pytest.approx(-0.1)
+    assert step.theta_zy == pytest.approx(0.1)
+    commands = controller.plane_commands(step.theta_zx, step.theta_zy)
+    corners = _corners(layout, 3)
+    lowest = corners[int(np.argmin(commands))]
+    assert lowest[0] > 0 and lowest[1] < 0
+
+
+def test_the_draped_tuning_feeds_forward_the_fitted_sheets_well() -> None:
+    from mantagrid.configuration import read_yaml
+    from mantagrid.layout import DEFAULT_PITCH_M
+    from mantagrid.runtime.tuning import tuned_reach_config
+
+    fitted = Path(__file__).parents[2] / "src/mantagrid/data/fabric-draped-fitted.yaml"
+    slack = float(read_yaml(fitted, "fabric")["config"]["fabric"]["slack_ratio"])
+    expected = well_shift_per_rad(slack, DEFAULT_PITCH_M)
+    config = tuned_reach_config("draped")
+    for name in CATALOGUE:
+        assert config.gains_for(name).well_shift_m_per_rad == pytest.approx(expected, abs=5e-4)
+    assert tuned_reach_config("taut").gains_for("sphere").well_shift_m_per_rad == 0.0

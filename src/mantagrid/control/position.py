@@ -64,6 +64,15 @@ class PositionGains(ConfigModel):
         ge=0.0,
         description="slew limit of each tilt angle: a breakaway meets no sudden steep slope",
     )
+    well_shift_m_per_rad: float = Field(
+        0.0,
+        ge=0.0,
+        description=(
+            "how far a draped sheet's well moves per radian of tilt (well_shift_per_rad); "
+            "set, the tilt that holds the target's offset from the module's centre is fed "
+            "forward and the PID corrects around it; 0: no well (a taut sheet)"
+        ),
+    )
 
 
 # Defaults per object class, tuned on the simulated 2x2 fabric (docs/control.md). Objects that
@@ -85,6 +94,26 @@ DEFAULT_GAINS: Mapping[str, PositionGains] = {
 def gains_for(object_name: str) -> PositionGains:
     """The default gains of a catalogue object (the sphere's for unknown objects)."""
     return DEFAULT_GAINS.get(object_name, _ROLLING)
+
+
+def well_shift_per_rad(slack_ratio: float, span_m: float) -> float:
+    """How far the bottom of a draped module's well moves per radian of tilt (m/rad).
+
+    A heavy object on a slack, inextensible cloth of length ``L = slack · s`` hung between
+    two supports ``s`` apart rests where the two straight pieces of cloth make equal angles
+    ``φ`` with the vertical (the lowest point of the ellipse whose foci are the supports):
+    ``sin φ = s / L``. Raising one support by ``h`` moves that point away from it by
+    ``h tan φ / 2``; a plane tilt ``θ`` raises it by ``s tan θ``, so for small tilts the
+    well moves ``(s / 2) tan φ`` per radian. A taut sheet (slack 1) has no well: infinite.
+    """
+    if not (math.isfinite(slack_ratio) and slack_ratio >= 1.0):
+        raise ControlError(f"slack ratio {slack_ratio!r} must be at least 1")
+    if not (math.isfinite(span_m) and span_m > 0.0):
+        raise ControlError(f"span {span_m!r} m must be positive")
+    if slack_ratio == 1.0:
+        return math.inf
+    sin_phi = 1.0 / slack_ratio
+    return 0.5 * span_m * sin_phi / math.sqrt(1.0 - sin_phi * sin_phi)
 
 
 def plane_normal(theta_zx: float, theta_zy: float) -> tuple[float, float, float]:
@@ -187,6 +216,7 @@ class PositionController:
         """Advance the PID one period; return ``(θ_zx, θ_zy, saturated)``."""
         g = self.gains
         dt = self.period_s
+        feedforward = self.well_feedforward(target_xy)
         alpha = dt / (g.derivative_filter_s + dt) if g.derivative_filter_s > 0 else 1.0
         thetas = []
         saturated = False
@@ -200,7 +230,8 @@ class PositionController:
             state.last_measurement = measurement
             state.filtered_derivative += alpha * (rate - state.filtered_derivative)
             # derivative on the measurement: d(e)/dt = −d(p)/dt for a fixed target
-            unsaturated = g.kp * error + g.ki * state.integral - g.kd * state.filtered_derivative
+            pid = g.kp * error + g.ki * state.integral - g.kd * state.filtered_derivative
+            unsaturated = feedforward[axis] + pid
             candidate = state.integral + error * dt
             pushes_further = (unsaturated > g.max_tilt_rad and error > 0) or (
                 unsaturated < -g.max_tilt_rad and error < 0
@@ -210,7 +241,12 @@ class PositionController:
             if g.ki > 0:
                 limit = g.integral_limit_rad / g.ki
                 state.integral = min(max(state.integral, -limit), limit)
-            output = g.kp * error + g.ki * state.integral - g.kd * state.filtered_derivative
+            output = (
+                feedforward[axis]
+                + g.kp * error
+                + g.ki * state.integral
+                - g.kd * state.filtered_derivative
+            )
             if abs(output) > g.max_tilt_rad:
                 saturated = True
                 output = math.copysign(g.max_tilt_rad, output)
@@ -221,6 +257,15 @@ class PositionController:
             state.last_output = output
             thetas.append(-output)
         return thetas[0], thetas[1], saturated
+
+    def well_feedforward(self, target_xy: tuple[float, float]) -> tuple[float, float]:
+        """The PID's output (before the sign flip) that puts a draped well's bottom under the
+        target: its offset from the module's centre over ``well_shift_m_per_rad``."""
+        shift = self.gains.well_shift_m_per_rad
+        if shift <= 0.0 or not math.isfinite(shift):
+            return (0.0, 0.0)
+        cx, cy = self.layout.module_center(self.module)
+        return ((float(target_xy[0]) - cx) / shift, (float(target_xy[1]) - cy) / shift)
 
     def plane_commands(self, theta_zx: float, theta_zy: float) -> NDArray[np.float64]:
         """The corners' commands for a tilt: the paper's plane (eq. 3), or with a dead

@@ -22,8 +22,13 @@ tuning:
   # the taut sheet's kp 1.2-1.4 rad/m limit-cycles at +-2-6 cm about a module's centre
   # here. A low kp with the integral doing the holding settles; the integral needs more
   # room (25 deg) to hold an object off the well's bottom.
+  # Off a module's centre the object must sit off the well's bottom, and the integral alone
+  # took too long to get there (or orbited the target at the full tilt): the tilt that moves
+  # the well's bottom under the target is fed forward. It comes from the geometry of a point
+  # load on a slack cloth, nothing fitted: well_shift_per_rad(slack 1.3, span 0.5 m) = 0.3010
+  # m of shift per radian (mantagrid.control.position; a test keeps the two equal).
   object_gains:
-    sphere: &gentle {kp: 0.3, ki: 0.6, kd: 0.4, integral_limit_rad: 0.4363, max_tilt_rad: 0.3491}
+    sphere: &gentle {kp: 0.3, ki: 0.6, kd: 0.4, integral_limit_rad: 0.4363, max_tilt_rad: 0.3491, well_shift_m_per_rad: 0.3010}
     apple: *gentle
     egg: *gentle
     cylinder: *gentle
