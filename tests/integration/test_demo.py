@@ -71,9 +71,10 @@ def test_cli_demo_reaches_the_target_in_m3(tmp_path: Path) -> None:
     assert kinds.count("pass_end") == 2 and "reached" in kinds
     lines = (run_dir / "events.jsonl").read_text().splitlines()
     assert len(lines) == len(set(lines))  # each event once
-    # the fabric's mesh is recorded by default: every 2 periods and the last (121 vertices)
+    # the fabric's mesh is recorded by default: every 2 periods and the last (the default
+    # draped sheet at 8 cells per module: (2 * 8 + 1) ** 2 vertices)
     sheet = read_sheet(run_dir)
-    assert sheet is not None and sheet.vertices.shape[1:] == (121, 3)
+    assert sheet is not None and sheet.vertices.shape[1:] == (289, 3)
     times = table.column("time_s").to_numpy()
     np.testing.assert_allclose(sheet.time_s, np.unique(np.append(times[::2], times[-1])))
 

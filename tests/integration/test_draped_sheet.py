@@ -19,7 +19,8 @@ from mantagrid.platform.fabric.config import DrapedSheet
 
 pytestmark = pytest.mark.sim
 
-COARSE = FabricPlatformConfig(fabric=DrapedSheet(cells_per_module=4))
+COARSE = FabricPlatformConfig(fabric=DrapedSheet.uncalibrated(cells_per_module=4))
+"""The paper's own geometry (0.6 m of cloth per 0.5 m module), before the fit."""
 
 
 def _sphere_on(layout: Layout, module: int = 0) -> tuple[FabricPlatform, str]:

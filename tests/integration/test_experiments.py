@@ -41,7 +41,7 @@ def test_target_reaching_quick(tmp_path: Path) -> None:
         (m, o) for m in ("timed", "closed-loop") for o in ("sphere", "puck")
     }
     # the closed-loop transfer gets both objects there (the paper's timed passing loses the
-    # puck on this fabric model: docs/results/target-reaching); a success is always within
+    # puck on this fabric model: docs/results/taut/target-reaching); a success is always within
     # the threshold, and every row says how the trial ended
     outcomes = {"reached", "lost", "stale_tracking", "timeout", "retries_exhausted"}
     for row in rows:

@@ -85,7 +85,12 @@ def case_name(rows: int, cols: int, sheet: str) -> str:
 
 def build_case(rows: int, cols: int, sheet: str) -> BuiltModel:
     """The compiled model of a reference case."""
-    config = FabricPlatformConfig.for_sheet(sheet)
+    # the draped reference is the paper's geometry before the fit (the stored reference)
+    config = (
+        FabricPlatformConfig.draped_uncalibrated()
+        if sheet == "draped"
+        else FabricPlatformConfig.for_sheet(sheet)
+    )
     fabric = config.fabric.model_copy(update={"cells_per_module": CELLS})
     if sheet == "draped":  # the drag is set on the compiled model: check it survives
         fabric = fabric.model_copy(update={"vertex_drag_per_s": 2.0})

@@ -1,4 +1,5 @@
-"""First-principles behaviour of the MuJoCo fabric platform at its default settings."""
+"""First-principles behaviour of the MuJoCo fabric platform on the taut sheet (``--fabric
+taut``; the draped default's: test_draped_sheet.py and test_draped_tuning.py)."""
 
 from __future__ import annotations
 
@@ -13,9 +14,11 @@ from mantagrid.control.passing import passing_commands, timed_schedule_for
 from mantagrid.layout import Layout
 from mantagrid.objects import CATALOGUE, get_object
 from mantagrid.platform.base import Observation, PlacedObject, Scene
-from mantagrid.platform.fabric import FabricPlatform
+from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 
 pytestmark = pytest.mark.sim
+
+TAUT = FabricPlatformConfig.taut()
 
 BAD_EVENTS = {"object_below_fabric", "object_off_platform"}
 
@@ -26,7 +29,7 @@ def _kinds(observations: list[Observation]) -> set[str]:
 
 @pytest.fixture(scope="module")
 def platform_2x2() -> FabricPlatform:
-    return FabricPlatform(Layout(2, 2))
+    return FabricPlatform(Layout(2, 2), TAUT)
 
 
 @pytest.mark.parametrize("name", list(CATALOGUE))
@@ -56,7 +59,7 @@ def test_object_on_level_platform_settles_and_stays(
 @pytest.mark.parametrize("uphill_deg", [0.0, 30.0, 60.0, 135.0])
 def test_tilted_module_sends_sphere_downhill(uphill_deg: float) -> None:
     layout = Layout(1, 1)
-    platform = FabricPlatform(layout)
+    platform = FabricPlatform(layout, TAUT)
     sphere = get_object("sphere")
     platform.reset(Scene((PlacedObject(sphere, 0.0, 0.0),)))
     # a plane tilted by atan(0.3) = 16.7 deg, rising towards uphill_deg: z = s * (u . xy).
@@ -101,7 +104,7 @@ def test_passing_pattern_moves_object_into_neighbour_and_it_stops(
 
 def test_steep_tilt_sends_sphere_off_and_is_reported() -> None:
     layout = Layout(1, 1)
-    platform = FabricPlatform(layout)
+    platform = FabricPlatform(layout, TAUT)
     platform.reset(Scene((PlacedObject(get_object("sphere"), 0.0, 0.0),)))
     commands = np.array([0.2 if x < 0 else -0.2 for x, _ in layout.actuator_positions])
     observations = [platform.apply(commands) for _ in range(30)]
@@ -112,10 +115,10 @@ def test_steep_tilt_sends_sphere_off_and_is_reported() -> None:
 
 
 def test_same_seed_same_trajectory_and_seed_changes_only_tracking() -> None:
-    from mantagrid.platform.fabric import FabricPlatformConfig
     from mantagrid.platform.tracking import TrackerConfig
 
-    config = FabricPlatformConfig(tracker=TrackerConfig(noise_std_m=0.002, dropout_probability=0.1))
+    tracker = TrackerConfig(noise_std_m=0.002, dropout_probability=0.1)
+    config = TAUT.model_copy(update={"tracker": tracker})
     layout = Layout(1, 1)
     sphere = get_object("sphere")
     commands = [np.array([0.03, 0.03, -0.03, -0.03])] * 3 + [np.zeros(4)] * 2

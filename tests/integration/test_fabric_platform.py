@@ -20,7 +20,7 @@ from mantagrid.platform.tracking import TrackerConfig
 pytestmark = pytest.mark.sim
 
 
-# Pinned model sizes at the default fidelity (4 cells per module side, one margin line).
+# Pinned model sizes of the taut sheet (4 cells per module side, one margin line).
 # A change here changes the physics: update docs/architecture.md with the new numbers.
 @pytest.mark.parametrize(
     ("rows", "cols", "expected"),
@@ -31,7 +31,7 @@ pytestmark = pytest.mark.sim
     ],
 )
 def test_pinned_model_sizes(rows: int, cols: int, expected: dict[str, int]) -> None:
-    sizes = build_model(Layout(rows, cols)).sizes
+    sizes = build_model(Layout(rows, cols), FabricPlatformConfig.taut()).sizes
     assert {key: sizes[key] for key in expected} == expected
     assert sizes["nflex"] == 1
     # consistency with the construction: every vertex but the actuator tops is a body with

@@ -32,7 +32,8 @@ pytestmark = pytest.mark.sim
 
 
 def _run(tmp_path: Path, scenario: str, strategy: str, seed: int = 0) -> dict[str, Any]:
-    params = {"scenario": scenario, "object": "sphere", "strategy": strategy}
+    # the taut sheet's interference (the draped sheet's: docs/results/draped-calibrated)
+    params = {"scenario": scenario, "object": "sphere", "strategy": strategy, "fabric": "taut"}
     return run_trial(Trial(f"{scenario}-{strategy}", params, seed), tmp_path)
 
 

@@ -10,7 +10,7 @@ pytest.importorskip("mujoco")
 
 from mantagrid.experiments.multi_object import case_tasks
 from mantagrid.layout import Layout
-from mantagrid.platform.fabric import FabricPlatform
+from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 from mantagrid.runtime.parallel import run_parallel
 from mantagrid.runtime.reach import ReachConfig
 
@@ -19,7 +19,7 @@ pytestmark = pytest.mark.sim
 
 def test_two_spheres_on_3x3_reach_their_targets_in_parallel() -> None:
     grid, tasks = case_tasks("3x3-two-spheres")
-    with FabricPlatform(Layout.from_grid(grid)) as platform:
+    with FabricPlatform(Layout.from_grid(grid), FabricPlatformConfig.taut()) as platform:
         result = run_parallel(platform, tasks, ReachConfig())
         truth = platform.true_positions()
     assert result.success, result.to_list()

@@ -130,16 +130,17 @@ def test_point_query_uses_the_boundary_rule() -> None:
 
 @pytest.mark.sim
 def test_model_reports_the_sheet_and_sizes() -> None:
-    result = run_cli("model", "--grid", "1x1", "--fabric", "draped", "--json")
+    result = run_cli("model", "--grid", "1x1", "--json")  # the default sheet
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
     sheet = report["sheet"]
-    assert sheet["kind"] == "draped" and sheet["slack_ratio"] == 1.2
-    assert sheet["cloth_m"] == [0.6, 0.6]  # the paper's 0.6 m of cloth per 0.5 m module
+    # the draped sheet as fitted to the paper's Table II: 0.65 m of cloth per 0.5 m module
+    assert sheet["kind"] == "draped" and sheet["slack_ratio"] == 1.3
+    assert sheet["cloth_m"] == pytest.approx([0.65, 0.65])
     n = sheet["cells_per_module"]
     assert sheet["vertices"] == (n + 1) ** 2 == report["nflexvert"]
     assert report["nu"] == 4 and report["nflex"] == 1
-    taut = json.loads(run_cli("model", "--grid", "1x1", "--json").stdout)  # the default sheet
+    taut = json.loads(run_cli("model", "--grid", "1x1", "--fabric", "taut", "--json").stdout)
     assert taut["sheet"]["kind"] == "taut" and taut["nflexvert"] == 49
     assert taut["sheet"]["cloth_m"] == [0.7, 0.7]  # the span and a 0.1 m margin
 

@@ -83,10 +83,10 @@ def test_a_bad_tuning_file_names_the_key(tmp_path: Path) -> None:
 
 
 def test_a_trial_runs_with_its_sheets_tuning() -> None:
-    assert sheet_of({}) == "taut"
-    assert sheet_of({"fabric": "draped"}) == "draped"
-    assert sheet_of({"fabric_config": {"fabric": {"kind": "draped"}}}) == "draped"
-    assert sheet_of({"fabric_config": {}}) == "taut"
+    assert sheet_of({}) == "draped"  # the default sheet
+    assert sheet_of({"fabric": "taut"}) == "taut"
+    assert sheet_of({"fabric_config": {"fabric": {"kind": "taut"}}}) == "taut"
+    assert sheet_of({"fabric_config": {}}) == "draped"
     assert sheet_of({"backend": "surface"}) is None
-    assert tuning_digest({}) == ""
-    assert tuning_digest({"fabric": "draped"}) != ""
+    assert tuning_digest({"fabric": "taut"}) == ""  # the code's defaults are the taut sheet's
+    assert tuning_digest({}) != "" and tuning_digest({}) == tuning_digest({"fabric": "draped"})

@@ -15,11 +15,11 @@ TRIALS = [Trial("a", {"object": "sphere"}, 0, "def")]
 
 
 @pytest.mark.sim  # the fabric config's fingerprint imports the backend
-def test_the_default_sheet_keeps_the_keys_and_the_draped_one_is_kept_apart() -> None:
-    (taut,) = on_backend(TRIALS, "fabric", "taut")
+def test_the_default_sheet_keeps_the_keys_and_the_taut_one_is_kept_apart() -> None:
     (draped,) = on_backend(TRIALS, "fabric", "draped")
-    assert taut.key == "a" and trial_backend_options(taut) == {}
-    assert draped.key == "draped-a" and trial_backend_options(draped) == {"fabric": "draped"}
+    (taut,) = on_backend(TRIALS, "fabric", "taut")
+    assert draped.key == "a" and trial_backend_options(draped) == {}
+    assert taut.key == "taut-a" and trial_backend_options(taut) == {"fabric": "taut"}
     assert taut.definition != draped.definition  # other physics: stored rows run again
 
 
@@ -45,9 +45,10 @@ def test_the_reproducing_command_names_every_option_that_changes_the_rows(tmp_pa
     assert experiment_command("interference", options) == (
         f"mantagrid experiment interference --quick --repeats 1 --fabric-config {path}"
     )
-    assert experiment_command("passing", ExperimentOptions(fabric="draped")) == (
-        "mantagrid experiment passing --fabric draped"
+    assert experiment_command("passing", ExperimentOptions(fabric="taut")) == (
+        "mantagrid experiment passing --fabric taut"
     )
+    assert experiment_command("passing", ExperimentOptions()) == "mantagrid experiment passing"
 
 
 @pytest.mark.sim  # the fabric's fingerprint imports the backend
@@ -75,7 +76,7 @@ def test_surface_validation_on_a_fabric_config_keeps_its_fabric_rows_apart(tmp_p
 
     path = tmp_path / "fitted.yaml"
     path.write_text(yaml.safe_dump({"fabric": {"kind": "draped", "slack_ratio": 1.3}}))
-    plain = {t.key: t for t in EXPERIMENT.trials(ExperimentOptions(quick=True))}
+    plain = {t.key: t for t in EXPERIMENT.trials(ExperimentOptions(quick=True, fabric="taut"))}
     on_file = EXPERIMENT.trials(ExperimentOptions(quick=True, fabric_config=path))
     assert len(on_file) == len(plain)
     for trial in on_file:

@@ -11,11 +11,13 @@ from mantagrid.errors import ConfigError
 from mantagrid.experiments.runner import row_path
 from mantagrid.reproduce.plan import PARTS, QUICK_SUBSETS, RunSettings, plan
 
-DOCS = Path(__file__).resolve().parents[2] / "docs" / "results"
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "results" / "taut"
+"""The taut sheet's full tables (the draped default's are in docs/results/draped-calibrated,
+made with the fitted sheet's file)."""
 
 
 def test_the_full_plan_runs_every_experiment_as_docs_results_made_it(tmp_path: Path) -> None:
-    parts = plan(RunSettings(out_dir=tmp_path, jobs=2))
+    parts = plan(RunSettings(out_dir=tmp_path, jobs=2, fabric="taut"))
     assert [p.part.name for p in parts] == [p.name for p in PARTS]
     for planned in parts:
         made_by = (DOCS / planned.part.name).glob("*.md")

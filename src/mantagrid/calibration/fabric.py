@@ -73,7 +73,7 @@ def paper_fit_rows() -> dict[tuple[str, str], dict[str, float]]:
 
 def sheet_for(base: FabricPlatformConfig, point: Mapping[str, Any]) -> FabricPlatformConfig:
     """``base`` with its draped sheet's keys in ``point`` changed."""
-    sheet = base.fabric if isinstance(base.fabric, DrapedSheet) else DrapedSheet()
+    sheet = base.fabric if isinstance(base.fabric, DrapedSheet) else DrapedSheet.uncalibrated()
     updated = validate(DrapedSheet, {**sheet.model_dump(), **point}, "draped sheet")
     return base.model_copy(update={"fabric": updated})
 
@@ -135,12 +135,12 @@ def calibrate_fabric(
     seeds: int = 1,
     executor: TrialExecutor | None = None,
 ) -> FabricCalibration:
-    """Search ``space`` from ``base`` (default: the draped sheet's defaults); each point
-    scored on the fit rows averaged over ``seeds`` placements, measured on ``executor``
-    (default: the local one with ``jobs``)."""
+    """Search ``space`` from ``base`` (default: the paper's draped geometry before any fit);
+    each point scored on the fit rows averaged over ``seeds`` placements, measured on
+    ``executor`` (default: the local one with ``jobs``)."""
     from mantagrid.experiments.interference.trial import run_trial
 
-    base = base or FabricPlatformConfig.draped()
+    base = base or FabricPlatformConfig.draped_uncalibrated()
     paper = paper_fit_rows()
     measured: dict[str, dict[tuple[str, str], dict[str, Any]]] = {}
 

@@ -45,7 +45,7 @@ RunsOption = Annotated[
 FabricOption = Annotated[
     str | None,
     typer.Option(
-        "--fabric", help="the fabric backend's sheet: taut (default) or draped (the paper's)"
+        "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
     ),
 ]
 
@@ -94,7 +94,9 @@ def parse_route(text: str) -> list[int]:
 
 SheetOption = Annotated[
     str,
-    typer.Option("--fabric", help="the fabric backend's sheet: taut (default) or draped (paper's)"),
+    typer.Option(
+        "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
+    ),
 ]
 """``--fabric`` of the experiments and ``reproduce`` (a value, not optional)."""
 FabricConfigOption = Annotated[

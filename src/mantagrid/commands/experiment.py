@@ -21,6 +21,7 @@ from mantagrid.commands.view import (
     ViewOption,
     watch_trials,
 )
+from mantagrid.experiments.options import DEFAULT_FABRIC
 
 if TYPE_CHECKING:
     from mantagrid.experiments.options import ExperimentOptions
@@ -57,7 +58,7 @@ def register(app: typer.Typer) -> None:
                 "surface); rows of other backends are kept apart by their key",
             ),
         ] = "fabric",
-        fabric: SheetOption = "taut",
+        fabric: SheetOption = DEFAULT_FABRIC,
         fabric_config: FabricConfigOption = None,
         repeats: Annotated[
             int | None, typer.Option("--repeats", help="at most this many seeds per trial")

@@ -61,7 +61,7 @@ def calibrate(
     )
     from mantagrid.platform.fabric.config import FabricPlatformConfig, load_config
 
-    base = load_config(config) if config is not None else FabricPlatformConfig.draped()
+    base = load_config(config) if config is not None else FabricPlatformConfig.draped_uncalibrated()
     if cells is not None:
         base = sheet_for(base, {"cells_per_module": cells})
     parts = ["mantagrid fabric calibrate", f"--sweeps {sweeps}", f"--seeds {seeds}"]

@@ -14,9 +14,10 @@ from mantagrid.commands.common import (
     FabricConfigOption,
     SheetOption,
 )
+from mantagrid.experiments.options import DEFAULT_FABRIC
 
 BACKENDS = ("fabric", "surface")
-SHEETS = ("taut", "draped")
+SHEETS = ("draped", "taut")
 
 
 def register(app: typer.Typer) -> None:
@@ -43,7 +44,7 @@ def register(app: typer.Typer) -> None:
                 "--out", help="output folder (default runs/reproduce or runs/reproduce-quick)"
             ),
         ] = None,
-        fabric: SheetOption = "taut",
+        fabric: SheetOption = DEFAULT_FABRIC,
         fabric_config: FabricConfigOption = None,
         part: Annotated[
             list[str] | None,

@@ -27,6 +27,7 @@ from mantagrid.commands.common import (
     print_json,
     seed_option,
 )
+from mantagrid.experiments.options import DEFAULT_FABRIC
 
 if TYPE_CHECKING:
     from mantagrid.calibration.surface import Calibration
@@ -136,8 +137,8 @@ def validate(
     out: Annotated[Path | None, typer.Option("--out", help="output folder")] = None,
     jobs: Annotated[int, typer.Option("--jobs", help="trials run in parallel")] = 1,
     fabric: Annotated[
-        str, typer.Option("--fabric", help="the fabric backend's sheet: taut or draped")
-    ] = "taut",
+        str, typer.Option("--fabric", help="the fabric backend's sheet: draped (default) or taut")
+    ] = DEFAULT_FABRIC,
     fabric_config: FabricConfigOption = None,
     no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
 ) -> None:

@@ -12,7 +12,7 @@ from mantagrid.experiments.executor_spec import ExecutorSpec
 from mantagrid.layout import parse_grid
 
 DEFAULT_BACKEND: Literal["fabric"] = "fabric"
-DEFAULT_FABRIC: Literal["taut"] = "taut"
+DEFAULT_FABRIC: Literal["draped"] = "draped"
 """The sheet experiments run on unless asked (platform.fabric.config.DEFAULT_SHEET)."""
 BACKENDS = ("fabric", "sim", "surface")
 """The backends experiments run on (``sim`` is the fabric's old name)."""

@@ -122,7 +122,7 @@ def sheet_of(params: Mapping[str, Any]) -> str | None:
     if isinstance(config, Mapping):
         fabric = config.get("fabric")
         kind = fabric.get("kind") if isinstance(fabric, Mapping) else None
-        return str(kind) if kind is not None else "taut"
+        return str(kind) if kind is not None else DEFAULT_FABRIC
     return str(params.get("fabric", DEFAULT_FABRIC))
 
 

@@ -19,7 +19,7 @@ from typing import Any
 from mantagrid.configuration import validate
 from mantagrid.errors import ConfigError
 from mantagrid.experiments import get_experiment
-from mantagrid.experiments.options import ExperimentOptions
+from mantagrid.experiments.options import DEFAULT_FABRIC, ExperimentOptions
 from mantagrid.experiments.protocol import Experiment, ExperimentReport, ReportContext
 from mantagrid.experiments.trials import Trial
 
@@ -164,7 +164,7 @@ class RunSettings:
     quick: bool = False
     jobs: int = 1
     backend: str = "fabric"
-    fabric: str = "taut"
+    fabric: str = DEFAULT_FABRIC
     fabric_config: Path | None = None
     show_progress: bool = True
     parts: tuple[str, ...] = ()
@@ -184,7 +184,7 @@ class RunSettings:
             parts.append(f"--backend {self.backend}")
         elif self.fabric_config is not None:
             parts.append(f"--fabric-config {self.fabric_config}")
-        elif self.fabric != "taut":
+        elif self.fabric != DEFAULT_FABRIC:
             parts.append(f"--fabric {self.fabric}")
         parts += [f"--part {p}" for p in self.parts]
         parts += [f"--jobs {self.jobs}", f"--out {self.out_dir}"]

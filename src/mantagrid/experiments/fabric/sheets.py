@@ -15,7 +15,9 @@ TAUT_CELLS = 4
 
 def sheet_params(sheet: str, cells: int | None = None) -> dict[str, Any]:
     """Trial params naming a sheet: ``taut``, or ``draped`` at ``cells`` per module (None:
-    the draped sheet's default)."""
+    the draped sheet's default). The studies' draped sheet is the paper's geometry before
+    the fit (``DrapedSheet.uncalibrated``): they are what the fit and the default resolution
+    were chosen from."""
     if sheet == "taut":
         return {"sheet": "taut", "cells": TAUT_CELLS}
     from mantagrid.platform.fabric.config import DrapedSheet
@@ -34,7 +36,7 @@ def _config(params: Mapping[str, Any]) -> Any:
         return FabricPlatformConfig.taut()
     cells = int(params["cells"])
     default = DrapedSheet()
-    sheet = DrapedSheet(
+    sheet = DrapedSheet.uncalibrated(
         cells_per_module=cells,
         drape_cells_per_module=max(cells, default.drape_cells_per_module),
     )

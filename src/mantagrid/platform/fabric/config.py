@@ -54,30 +54,37 @@ class TautSheet(SheetContact):
 
 
 class DrapedSheet(SheetContact):
-    """The paper's sheet: ``slack_ratio`` of cloth per actuator pitch (0.6 m per 0.5 m
-    module), attached at every actuator top and hanging between them.
+    """The paper's sheet: ``slack_ratio`` of cloth per actuator pitch, attached at every
+    actuator top and hanging between them. The default sheet.
 
     The sheet's rest shape is the drape of an inextensible cloth (:mod:`mantagrid.cloth`,
     computed at ``drape_cells_per_module`` and cached); the simulated flex (at
     ``cells_per_module``) is built on that shape, so it is at rest there.
+
+    The defaults are the sheet fitted to the paper's Table II (``mantagrid fabric
+    calibrate``; ``data/fabric-calibration-2x2.yaml``, docs/fabric.md) at the converged 8
+    cells per module: slack 1.3 (0.65 m of cloth per 0.5 m module; the paper's own 0.6 / 0.5
+    moved the passive objects less than its hardware did), 0.10 kg/m^2, damping 0.1.
+    :meth:`uncalibrated` is the paper's geometry before the fit (slack 1.2), the sheet the
+    convergence and response studies and the fit's starting point use.
     """
 
     kind: Literal["draped"] = "draped"
     slack_ratio: float = Field(
-        1.2, ge=1.0, le=1.5, description="cloth length per actuator pitch (paper: 0.6 / 0.5)"
+        1.3, ge=1.0, le=1.5, description="cloth length per actuator pitch (paper: 0.6 / 0.5)"
     )
     cells_per_module: int = Field(8, ge=2, le=32, description="simulated mesh cells per module")
     drape_cells_per_module: int = Field(
         16, ge=2, le=64, description="resolution the rest shape is computed at"
     )
     areal_density_kg_m2: float = Field(
-        0.15, ge=0.05, le=0.5, description="polyester fabric: 0.10 to 0.25 kg/m^2"
+        0.10, ge=0.05, le=0.5, description="polyester fabric: 0.10 to 0.25 kg/m^2"
     )
     young_pa: float = Field(5e5, gt=0.0, description="Young's modulus of the membrane model")
     poisson: float = Field(0.3, ge=0.0, lt=0.5)
     thickness_m: float = Field(1e-3, gt=0.0, le=0.01)
     damping: float = Field(
-        0.001, ge=0.0, le=1.0, description="elastic damping of the membrane (0 makes MuJoCo warn)"
+        0.1, ge=0.0, le=1.0, description="elastic damping of the membrane (0 makes MuJoCo warn)"
     )
     elastic2d: Literal["stretch", "both"] = Field(
         "stretch", description="stretch only, or stretch and bending"
@@ -92,6 +99,18 @@ class DrapedSheet(SheetContact):
         description="sheet-object friction: each object's catalogue friction times this",
     )
 
+    @classmethod
+    def uncalibrated(cls, **changes: object) -> DrapedSheet:
+        """The paper's geometry before the fit: 0.6 m of cloth per 0.5 m module (slack 1.2),
+        150 g/m^2, damping 0.001 (``changes`` over it)."""
+        values: dict[str, object] = {
+            "slack_ratio": 1.2,
+            "areal_density_kg_m2": 0.15,
+            "damping": 0.001,
+            **changes,
+        }
+        return cls.model_validate(values)
+
     @model_validator(mode="after")
     def _drape_at_least_as_fine(self) -> DrapedSheet:
         if self.drape_cells_per_module < self.cells_per_module:
@@ -101,10 +120,10 @@ class DrapedSheet(SheetContact):
 
 SheetConfig = Annotated[DrapedSheet | TautSheet, Field(discriminator="kind")]
 SHEETS = ("draped", "taut")
-DEFAULT_SHEET: Literal["taut"] = "taut"
-"""The sheet a plain run gets. Still the taut one: the controllers, timed schedules and
-results are tuned to it; the draped sheet (``--fabric draped``) becomes the default once they
-are re-derived on it (docs/fabric.md says where that stands)."""
+DEFAULT_SHEET: Literal["draped"] = "draped"
+"""The sheet a plain run gets: the paper's draped one as fitted to its Table II (the reach
+executor's draped tuning, ``data/control-draped.yaml``, goes with it). ``--fabric taut`` is the
+first sheet, kept to compare with."""
 LOST_BELOW_REST_M = {"taut": 0.45, "draped": 0.6}
 """How far below rest height an object has fallen off, per sheet (the draped sheet hangs
 about 0.2 m lower, so its objects rest lower)."""
@@ -130,7 +149,7 @@ class FabricPlatformConfig(ConfigModel):
     control_period_s: float = Field(0.1, gt=0.0, le=10.0, description="one apply() (10 Hz)")
     rest_height_m: float = Field(0.7, gt=0.2, le=3.0)
     stroke_m: float = Field(0.2, gt=0.0, le=1.0, description="actuators move ±stroke")
-    fabric: SheetConfig = Field(TautSheet(), description="the sheet: draped or taut")
+    fabric: SheetConfig = Field(DrapedSheet(), description="the sheet: draped or taut")
     actuator: ActuatorConfig = ActuatorConfig()
     tracker: TrackerConfig = TrackerConfig()
     solver_iterations: int = Field(50, ge=1, le=1000)
@@ -162,8 +181,13 @@ class FabricPlatformConfig(ConfigModel):
 
     @classmethod
     def draped(cls) -> FabricPlatformConfig:
-        """The paper's draped sheet (0.6 m of cloth per 0.5 m module)."""
+        """The paper's draped sheet as fitted to its Table II (the default)."""
         return cls(fabric=DrapedSheet())
+
+    @classmethod
+    def draped_uncalibrated(cls) -> FabricPlatformConfig:
+        """The paper's draped geometry before the fit (:meth:`DrapedSheet.uncalibrated`)."""
+        return cls(fabric=DrapedSheet.uncalibrated())
 
     @classmethod
     def for_sheet(cls, sheet: str | None = None) -> FabricPlatformConfig:
