@@ -1,4 +1,5 @@
-"""Reach tasks on the simulated 2x2 fabric: the executor end to end, and its failures."""
+"""Reach tasks on the simulated 2x2 fabric: the executor end to end on the default (draped)
+sheet with its control tuning, and its failures."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from mantagrid.objects import get_object, parse_object, with_name
 from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 from mantagrid.platform.tracking import TrackerConfig
 from mantagrid.runtime.reach import CentringConfig, ReachConfig, ReachTask, run_reach
+from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
 
 pytestmark = pytest.mark.sim
 
@@ -21,13 +23,22 @@ LAYOUT = Layout(2, 2)
 TARGET_IN_M3 = (0.2, -0.3)
 
 
+# The puck on the draped sheet is left out: it cannot be held this far off a module's
+# centre there (it times out 5-7 cm away; docs/fabric.md), so it runs on the taut sheet.
 @pytest.mark.parametrize(
-    ("name", "mode"), [("sphere", "closed-loop"), ("puck", "closed-loop"), ("sphere", "timed")]
+    ("name", "mode", "sheet"),
+    [
+        ("sphere", "closed-loop", "draped"),
+        ("sphere", "timed", "draped"),
+        ("puck", "closed-loop", "taut"),
+    ],
 )
-def test_object_reaches_a_target_in_another_module(name: str, mode: str) -> None:
+def test_object_reaches_a_target_in_another_module(name: str, mode: str, sheet: str) -> None:
     task = ReachTask(get_object(name), LAYOUT.module_center(0), TARGET_IN_M3)
-    with FabricPlatform(LAYOUT) as platform:
-        result = run_reach(platform, task, ReachConfig(mode=mode))  # type: ignore[arg-type]
+    with FabricPlatform(LAYOUT, FabricPlatformConfig.for_sheet(sheet)) as platform:
+        assert platform_sheet(platform) == sheet
+        config = tuned_reach_config(platform_sheet(platform), mode=mode)
+        result = run_reach(platform, task, config)
         final = platform.true_positions()[name]
     assert result.success, result
     assert result.outcome == "reached"

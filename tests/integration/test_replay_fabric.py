@@ -16,7 +16,7 @@ pytest.importorskip("mujoco")
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object
 from mantagrid.platform.base import PlacedObject, Scene
-from mantagrid.platform.fabric import FabricPlatform
+from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 from mantagrid.recording import RunFolder, RunRecorder, StepRecord
 from mantagrid.recording.sheet import SheetRecorder, read_sheet
 from mantagrid.viewer.replay_frames import load_replay
@@ -34,7 +34,7 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[float
     the platform's own vertices at every period."""
     path = tmp_path_factory.mktemp("replay") / "run"
     truth: dict[float, np.ndarray] = {}
-    with FabricPlatform(LAYOUT) as platform:
+    with FabricPlatform(LAYOUT, FabricPlatformConfig.taut()) as platform:
         config = {"job": "reach", "object": get_object("sphere").to_dict(), "target": [0, 0]}
         config["platform"] = platform.describe()
         platform.reset(Scene((PlacedObject(get_object("sphere"), 0.0, 0.0),)))

@@ -1,0 +1,32 @@
+"""The default sheet is the paper's draped one as fitted to its Table II, and the shipped
+file of the fitted sheet holds the same values (so that its tables describe the default)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mantagrid.experiments.options import DEFAULT_FABRIC
+from mantagrid.platform.fabric.config import (
+    DEFAULT_SHEET,
+    DrapedSheet,
+    FabricPlatformConfig,
+    load_config,
+)
+
+FITTED = Path(__file__).parents[2] / "src" / "mantagrid" / "data" / "fabric-draped-fitted.yaml"
+
+
+def test_the_default_is_the_fitted_draped_sheet() -> None:
+    assert DEFAULT_SHEET == DEFAULT_FABRIC == "draped"
+    config = FabricPlatformConfig()
+    assert isinstance(config.fabric, DrapedSheet)
+    assert config == FabricPlatformConfig.draped() == FabricPlatformConfig.for_sheet(None)
+    assert config == load_config(FITTED)
+
+
+def test_the_uncalibrated_sheet_is_the_papers_geometry() -> None:
+    sheet = DrapedSheet.uncalibrated()
+    assert sheet.slack_ratio == 1.2  # 0.6 m of cloth per 0.5 m module
+    assert DrapedSheet().slack_ratio == 1.3  # the fit's value, within the paper's 1.1-1.3
+    assert DrapedSheet.uncalibrated(cells_per_module=4).cells_per_module == 4
+    assert FabricPlatformConfig.draped_uncalibrated().fabric == sheet
