@@ -96,3 +96,16 @@ def test_surface_validation_on_a_fabric_config_keeps_its_fabric_rows_apart(tmp_p
     assert EXPERIMENT.command(ExperimentOptions(quick=True, fabric_config=path)) == (
         f"mantagrid surface validate --quick --fabric-config {path}"
     )
+
+
+def test_surface_trials_are_the_taut_surfaces_whatever_the_fabrics_default() -> None:
+    """The surface backend runs its own default parameters (the taut sheet's) unless a
+    trial names a sheet, so its rows do not depend on the fabric's default sheet."""
+    from mantagrid.experiments.trials import platform_fingerprint
+
+    (default,) = on_backend(TRIALS, "surface")
+    (taut,) = on_backend(TRIALS, "surface", "taut")
+    assert default.key == taut.key == "surface-a"
+    assert default.definition == taut.definition
+    assert default.definition.endswith(platform_fingerprint("surface", "taut"))
+    assert platform_fingerprint("surface", "taut") != platform_fingerprint("surface", "draped")

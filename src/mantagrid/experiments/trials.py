@@ -102,7 +102,11 @@ def _on_backend(
         return trials
     elif fabric != DEFAULT_FABRIC:
         prefix, extra = f"{fabric}-", {"fabric": fabric}
-    physics = platform_fingerprint(backend, fabric)
+    # the surface backend runs its default parameters (the taut sheet's) unless a trial asks
+    # for another sheet's, whatever the fabric's default sheet is
+    physics = platform_fingerprint(
+        backend, fabric if backend in (DEFAULT_BACKEND, "sim") else "taut"
+    )
     return [
         Trial(f"{prefix}{t.key}", {**t.params, **extra}, t.seed, _joined(t.definition, physics))
         for t in trials

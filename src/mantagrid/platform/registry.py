@@ -102,7 +102,7 @@ def _only(name: str, options: Mapping[str, Any], allowed: tuple[str, ...] = ()) 
 
 
 def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    """``fabric``: ``taut`` (default) or ``draped``; ``config``: a YAML file of
+    """``fabric``: ``draped`` (default) or ``taut``; ``config``: a YAML file of
     :class:`~mantagrid.platform.fabric.FabricPlatformConfig`, or the same keys as a mapping
     (what a trial that varies the sheet passes). Not both."""
     _only("fabric", options, ("fabric", "config"))
