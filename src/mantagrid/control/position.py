@@ -230,8 +230,12 @@ class PositionController:
             state.last_measurement = measurement
             state.filtered_derivative += alpha * (rate - state.filtered_derivative)
             # derivative on the measurement: d(e)/dt = −d(p)/dt for a fixed target
-            pid = g.kp * error + g.ki * state.integral - g.kd * state.filtered_derivative
-            unsaturated = feedforward[axis] + pid
+            unsaturated = (
+                feedforward[axis]
+                + g.kp * error
+                + g.ki * state.integral
+                - g.kd * state.filtered_derivative
+            )
             candidate = state.integral + error * dt
             pushes_further = (unsaturated > g.max_tilt_rad and error > 0) or (
                 unsaturated < -g.max_tilt_rad and error < 0
