@@ -24,7 +24,10 @@ from mantagrid.surface.params import sheet_params
 pytestmark = pytest.mark.sim
 
 LAYOUT = Layout(2, 2)
-FLAT = default_params().model_copy(
+TAUT = sheet_params("taut")
+"""The taut sheet's surface (the default is the draped sheet's): where a test needs objects
+that slide freely down a tilt or past the edge, as on the taut fabric."""
+FLAT = TAUT.model_copy(
     update={"inner_edge_sag_m": 0.0, "outer_edge_sag_m": 0.0, "interior_sag_m": 0.0}
 )
 
@@ -82,10 +85,14 @@ def test_with_the_calibrated_sag_an_object_at_the_bottom_of_its_well_stays(name:
     assert np.linalg.norm(platform.true_positions()[name][:2] - settled[:2]) < 0.003
 
 
-@pytest.mark.parametrize("name", ["sphere", "puck", "cube"])
+# on the draped sheet's surface the fitted sliding friction and damping (the search's
+# bounds: 0.8 and 8/s, docs/surface.md) keep the puck and the cube in their well at 20°
+@pytest.mark.parametrize(
+    "name, sheet", [("sphere", "taut"), ("puck", "taut"), ("cube", "taut"), ("sphere", "draped")]
+)
 @pytest.mark.parametrize("axis, sign", [(0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0)])
-def test_a_tilt_sends_the_object_downhill(name: str, axis: int, sign: float) -> None:
-    platform = SurfacePlatform(LAYOUT)
+def test_a_tilt_sends_the_object_downhill(name: str, sheet: str, axis: int, sign: float) -> None:
+    platform = SurfacePlatform(LAYOUT, params=sheet_params(sheet))
     platform.reset(_scene(name, module=0 if sign > 0 else 3))
     start = platform.true_positions()[name].copy()
     xy = np.asarray(LAYOUT.actuator_positions)
@@ -120,7 +127,7 @@ def test_raising_a_shared_actuator_disturbs_the_neighbour_but_not_the_opposite_m
 
 
 def test_an_object_that_crosses_the_outer_edge_falls_off() -> None:
-    platform = SurfacePlatform(LAYOUT)
+    platform = SurfacePlatform(LAYOUT, params=TAUT)
     platform.reset(_scene("sphere", module=1))
     xy = np.asarray(LAYOUT.actuator_positions)
     observations = [platform.apply(-0.4 * xy[:, 0]) for _ in range(30)]
@@ -148,7 +155,11 @@ def test_registry_offers_fabric_and_surface_and_reads_a_parameter_file(tmp_path)
         assert platform.params.inner_edge_sag_m == 0.03
     with create_platform("surface", LAYOUT) as platform:
         assert isinstance(platform, SurfacePlatform)
-        assert platform.params == default_params()
+        assert platform.params == default_params() == sheet_params("draped")
+        assert platform.sheet == "draped"  # the fabric's default sheet's surface
+    with create_platform("surface", LAYOUT, {"fabric": "taut"}) as platform:
+        assert isinstance(platform, SurfacePlatform)
+        assert platform.params == TAUT and platform.params.slack_ratio is None
         assert platform.sheet == "taut"
     with create_platform("surface", LAYOUT, {"fabric": "draped"}) as platform:
         assert isinstance(platform, SurfacePlatform)
@@ -206,3 +217,31 @@ def test_the_overview_camera_does_not_clip_the_objects(grid: str) -> None:
         near = float(model.vis.map.znear * model.stat.extent)
         far = float(model.vis.map.zfar * model.stat.extent)
         assert near < 0.5 * distance < distance < far
+
+
+def test_constraint_islands_are_off_and_would_not_change_the_physics() -> None:
+    """The builder turns MuJoCo's constraint islands off for speed (builder.CONSTRAINT_ISLANDS);
+    with them on, the same scene under the same commands ends within 1e-6 m."""
+    import mujoco
+
+    layout = Layout(3, 3)
+    sphere = get_object("sphere")
+    scene = Scene(
+        tuple(PlacedObject(with_name(sphere, f"s{m}"), *layout.module_center(m)) for m in (0, 4, 8))
+    )
+    xy = np.asarray(layout.actuator_positions)
+    commands = [0.05 * np.sin(0.3 * k + 3.0 * xy[:, 0]) for k in range(20)]
+    island = int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
+    ends = []
+    for islands in (False, True):
+        platform = SurfacePlatform(layout)
+        platform.reset(scene)
+        assert platform.model.opt.disableflags & island
+        if islands:
+            platform.model.opt.disableflags &= ~island
+        for command in commands:
+            platform.apply(command)
+        ends.append(np.array([platform.true_positions()[o.spec.name] for o in scene.objects]))
+    moved = np.linalg.norm(ends[0][:, :2] - np.array([(o.x, o.y) for o in scene.objects]), axis=1)
+    assert moved.max() > 0.005  # the wave moves them: the comparison is not of resting objects
+    assert np.abs(ends[0] - ends[1]).max() < 1e-6

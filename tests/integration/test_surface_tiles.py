@@ -15,6 +15,7 @@ from mantagrid.objects import get_object
 from mantagrid.platform.base import PlacedObject, Scene
 from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 from mantagrid.platform.tracking import TrackerConfig
+from mantagrid.surface.params import sheet_params
 
 pytestmark = pytest.mark.sim
 
@@ -35,7 +36,7 @@ def test_period_and_step_tiles_send_an_object_down_the_same_tilt(name: str) -> N
     ends = []
     for update in ("period", "step"):
         config = SurfaceConfig(tile_update=update, carry_on_rising_surface=False)
-        platform = SurfacePlatform(LAYOUT, config)
+        platform = SurfacePlatform(LAYOUT, config, sheet_params("taut"))  # objects slide far
         cx, cy = LAYOUT.module_center(1)
         platform.reset(Scene((PlacedObject(get_object(name), cx + 0.1, cy),)))
         start = platform.true_positions()[name].copy()

@@ -30,3 +30,11 @@ def test_the_uncalibrated_sheet_is_the_papers_geometry() -> None:
     assert DrapedSheet().slack_ratio == 1.3  # the fit's value, within the paper's 1.1-1.3
     assert DrapedSheet.uncalibrated(cells_per_module=4).cells_per_module == 4
     assert FabricPlatformConfig.draped_uncalibrated().fabric == sheet
+
+
+def test_the_surface_backend_defaults_to_the_fabric_defaults_sheet() -> None:
+    from mantagrid.platform.fabric.config import DEFAULT_SHEET
+    from mantagrid.surface.params import DEFAULT_SURFACE_SHEET, default_params, sheet_params
+
+    assert DEFAULT_SURFACE_SHEET == DEFAULT_SHEET
+    assert default_params() == sheet_params(DEFAULT_SHEET)

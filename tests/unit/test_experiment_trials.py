@@ -98,14 +98,19 @@ def test_surface_validation_on_a_fabric_config_keeps_its_fabric_rows_apart(tmp_p
     )
 
 
-def test_surface_trials_are_the_taut_surfaces_whatever_the_fabrics_default() -> None:
-    """The surface backend runs its own default parameters (the taut sheet's) unless a
-    trial names a sheet, so its rows do not depend on the fabric's default sheet."""
-    from mantagrid.experiments.trials import platform_fingerprint
+def test_surface_trials_run_the_surface_of_the_default_sheet_unless_told() -> None:
+    """The surface backend runs the parameters fitted to the fabric's default (draped) sheet,
+    with that sheet's control tuning; ``--fabric taut`` gives the taut sheet's surface under
+    keys of their own, so the two sets of rows never mix."""
+    from mantagrid.experiments.trials import platform_fingerprint, sheet_of, tuning_digest
 
-    (default,) = on_backend(TRIALS, "surface")
-    (taut,) = on_backend(TRIALS, "surface", "taut")
-    assert default.key == taut.key == "surface-a"
-    assert default.definition == taut.definition
-    assert default.definition.endswith(platform_fingerprint("surface", "taut"))
+    (default,) = on_backend(TRIALS, "surface", tuned=True)
+    (taut,) = on_backend(TRIALS, "surface", "taut", tuned=True)
+    assert default.key == "surface-a" and taut.key == "surface-taut-a"
+    assert trial_backend_options(default) == {}
+    assert trial_backend_options(taut) == {"fabric": "taut"}
+    assert sheet_of(default.params) == "draped" and sheet_of(taut.params) == "taut"
+    assert platform_fingerprint("surface", "draped") in default.definition
+    assert platform_fingerprint("surface", "taut") in taut.definition
     assert platform_fingerprint("surface", "taut") != platform_fingerprint("surface", "draped")
+    assert tuning_digest(default.params) and not tuning_digest(taut.params)

@@ -67,3 +67,32 @@ def test_only_the_parts_asked_for_and_a_bad_part_refused(tmp_path: Path) -> None
     assert all(t.key.startswith("surface-") for t in parts[0].experiment.trials(parts[0].options))
     with pytest.raises(ConfigError, match="--part nope: no such part"):
         plan(RunSettings(out_dir=tmp_path, parts=("nope",)))
+
+
+@pytest.mark.parametrize(
+    "name, folder",
+    [
+        ("interference", "interference-surface"),
+        ("multi-object", "multi-object-surface"),
+        ("reach-suite", "reach-suite-surface"),
+    ],
+)
+def test_the_taut_surfaces_tables_are_fresh_rows_of_their_commands(name: str, folder: str) -> None:
+    """The surface's tables made before its default became the draped sheet's were moved to
+    docs/results/taut/ and keyed ``surface-taut-``: every row there is a stored, fresh row
+    (same key, seed and definition) of ``--backend surface --fabric taut``, and the table
+    names that command."""
+    from mantagrid.experiments import get_experiment
+    from mantagrid.experiments.options import ExperimentOptions
+    from mantagrid.experiments.rows import stored_row
+
+    experiment = get_experiment(name)
+    options = ExperimentOptions(backend="surface", fabric="taut")
+    out = DOCS / folder
+    lines = {line for f in out.glob("*.md") for line in f.read_text().splitlines()}
+    assert f"Made by `{experiment.command(options)}`." in lines
+    trials = experiment.trials(options)
+    stored = {f.stem for f in (out / "rows").glob("*.json")}
+    assert {row_path(out, t.key).stem for t in trials} == stored
+    stale = [t.key for t in trials if stored_row(out, t) is None]
+    assert not stale, stale[:5]

@@ -45,7 +45,9 @@ RunsOption = Annotated[
 FabricOption = Annotated[
     str | None,
     typer.Option(
-        "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
+        "--fabric",
+        help="the sheet: draped (the paper's, default) or taut; with --backend surface, the "
+        "surface parameters fitted to that sheet",
     ),
 ]
 
@@ -95,7 +97,9 @@ def parse_route(text: str) -> list[int]:
 SheetOption = Annotated[
     str,
     typer.Option(
-        "--fabric", help="the fabric backend's sheet: draped (the paper's, default) or taut"
+        "--fabric",
+        help="the sheet: draped (the paper's, default) or taut; with --backend surface, the "
+        "surface parameters fitted to that sheet",
     ),
 ]
 """``--fabric`` of the experiments and ``reproduce`` (a value, not optional)."""

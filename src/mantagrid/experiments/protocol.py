@@ -64,6 +64,8 @@ def experiment_command(name: str, options: ExperimentOptions) -> str:
         parts.append(f"--repeats {options.repeats}")
     if options.backend != DEFAULT_BACKEND:
         parts.append(f"--backend {options.backend}")
+        if options.backend == "surface" and options.fabric != DEFAULT_FABRIC:
+            parts.append(f"--fabric {options.fabric}")  # the surface fitted to that sheet
     elif options.fabric_config is not None:
         parts.append(f"--fabric-config {options.fabric_config}")
     elif options.fabric != DEFAULT_FABRIC:

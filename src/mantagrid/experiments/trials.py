@@ -41,7 +41,7 @@ def platform_fingerprint(backend: str, fabric: str = DEFAULT_FABRIC) -> str:
         from mantagrid.platform.surface.config import SurfaceConfig
         from mantagrid.surface.params import sheet_params
 
-        params = sheet_params("draped" if fabric == "draped" else "taut")
+        params = sheet_params(fabric)
         text = SurfaceConfig().model_dump_json() + params.model_dump_json()
     else:
         text = backend
@@ -83,7 +83,10 @@ def _on_backend(
     trials: list[Trial], backend: str, fabric: str, fabric_config: Path | None
 ) -> list[Trial]:
     prefix, extra = "", {}
-    if backend not in (DEFAULT_BACKEND, "sim"):
+    if backend == "surface" and fabric != DEFAULT_FABRIC:
+        # the surface's parameters fitted to another sheet than the default's
+        prefix, extra = f"{backend}-{fabric}-", {"backend": backend, "fabric": fabric}
+    elif backend not in (DEFAULT_BACKEND, "sim"):
         prefix, extra = f"{backend}-", {"backend": backend}
     elif fabric_config is not None:
         from mantagrid.platform.fabric.config import load_config
@@ -102,11 +105,7 @@ def _on_backend(
         return trials
     elif fabric != DEFAULT_FABRIC:
         prefix, extra = f"{fabric}-", {"fabric": fabric}
-    # the surface backend runs its default parameters (the taut sheet's) unless a trial asks
-    # for another sheet's, whatever the fabric's default sheet is
-    physics = platform_fingerprint(
-        backend, fabric if backend in (DEFAULT_BACKEND, "sim") else "taut"
-    )
+    physics = platform_fingerprint(backend, fabric)
     return [
         Trial(f"{prefix}{t.key}", {**t.params, **extra}, t.seed, _joined(t.definition, physics))
         for t in trials
@@ -118,8 +117,7 @@ def sheet_of(params: Mapping[str, Any]) -> str | None:
     whose fitted parameters the surface backend runs (None without one, and off both)."""
     backend = str(params.get("backend", DEFAULT_BACKEND))
     if backend == "surface":
-        sheet = params.get("fabric")
-        return None if sheet is None else str(sheet)
+        return str(params.get("fabric", DEFAULT_FABRIC))
     if backend not in (DEFAULT_BACKEND, "sim"):
         return None
     config = params.get("fabric_config")

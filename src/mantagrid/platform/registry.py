@@ -121,7 +121,7 @@ def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
 
 def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
     """``config``: a surface parameter file; ``fabric``: the sheet whose shipped parameters
-    to use (``taut``, the default, or ``draped``). Not both."""
+    to use (``draped``, the default, as the fabric's, or ``taut``). Not both."""
     _only("surface", options, ("config", "fabric"))
     from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
     from mantagrid.surface.params import sheet_params

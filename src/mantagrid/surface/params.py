@@ -1,8 +1,10 @@
 """Parameters of the reduced-order surface model, and their YAML file.
 
 The file is what ``mantagrid surface calibrate`` writes and the surface backend loads. The
-package ships one fitted to the fabric simulation of the paper's 2x2 geometry
-(``mantagrid/data/surface-2x2.yaml``); its ``provenance`` block says how it was made.
+package ships two, fitted to the fabric simulation of the paper's 2x2 geometry: the draped
+sheet's (``mantagrid/data/surface-draped-2x2.yaml``, the default, as the fabric's default
+sheet is the draped one) and the taut sheet's (``mantagrid/data/surface-2x2.yaml``); each
+file's ``provenance`` block says how it was made.
 """
 
 from __future__ import annotations
@@ -17,10 +19,13 @@ from pydantic import Field
 from mantagrid.configuration import ConfigModel, read_yaml, validate
 from mantagrid.errors import ConfigError
 
-DEFAULT_PARAMS_PATH = "data/surface-2x2.yaml"
-SHEET_PARAMS_PATHS = {"taut": DEFAULT_PARAMS_PATH, "draped": "data/surface-draped-2x2.yaml"}
+SHEET_PARAMS_PATHS = {"taut": "data/surface-2x2.yaml", "draped": "data/surface-draped-2x2.yaml"}
 """The shipped parameters per fabric sheet: the taut sheet's, and the draped sheet's (fitted
 to the fabric's draped sheet as calibrated against the paper, ``fabric-draped-fitted.yaml``)."""
+DEFAULT_SURFACE_SHEET = "draped"
+"""The sheet whose parameters the surface backend runs unless told: the fabric backend's
+default sheet (``platform.fabric.config.DEFAULT_SHEET``; a test keeps the two equal)."""
+DEFAULT_PARAMS_PATH = SHEET_PARAMS_PATHS[DEFAULT_SURFACE_SHEET]
 
 
 class SurfaceParams(ConfigModel):
@@ -109,8 +114,9 @@ def load_params(path: str | Path) -> SurfaceParams:
 
 
 def default_params() -> SurfaceParams:
-    """The calibrated parameters shipped with the package (2x2 paper geometry, taut sheet)."""
-    return sheet_params("taut")
+    """The calibrated parameters the surface backend runs by default: those fitted to the
+    fabric's default sheet (the draped one, 2x2 paper geometry)."""
+    return sheet_params(DEFAULT_SURFACE_SHEET)
 
 
 def sheet_params(sheet: str) -> SurfaceParams:

@@ -9,7 +9,8 @@ hanging margin), sampled on a regular grid. Every term of the sag vanishes at th
 so the rebuilt sheet passes through every actuator top exactly.
 
 Which parameters: the run's own ``surface_params`` (a surface-backend run records them in
-its config), else the shipped fit to the fabric (``data/surface-2x2.yaml``); the mock
+its config), else the shipped fit to the sheet the run's fabric config names (taut or
+draped), else the fit to the default (draped) sheet; the mock
 backend's sheet is the plain bilinear surface (no sag, no margin), as the mock computes it.
 
 Pure: numpy, the layout and the surface model only.
@@ -26,7 +27,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from mantagrid.configuration import validate
 from mantagrid.layout import Layout
-from mantagrid.surface.params import SurfaceParams, default_params
+from mantagrid.surface.params import (
+    DEFAULT_PARAMS_PATH,
+    SHEET_PARAMS_PATHS,
+    SurfaceParams,
+    default_params,
+    sheet_params,
+)
 from mantagrid.surface.shape import SurfaceShape
 from mantagrid.viewer.live_frames import grid_faces
 
@@ -123,4 +130,20 @@ def rebuild_params(platform: Mapping[str, Any]) -> tuple[SurfaceParams, str]:
     if isinstance(recorded, Mapping):
         params = validate(SurfaceParams, dict(recorded), "config.yaml: platform.surface_params")
         return params, "surface model with the run's own parameters"
-    return default_params(), "surface model fitted to the fabric (data/surface-2x2.yaml)"
+    sheet = _recorded_sheet(platform)
+    if sheet in SHEET_PARAMS_PATHS:
+        return sheet_params(sheet), (
+            f"surface model fitted to the fabric's {sheet} sheet "
+            f"(mantagrid/{SHEET_PARAMS_PATHS[sheet]})"
+        )
+    return default_params(), (
+        f"surface model fitted to the fabric's default sheet (mantagrid/{DEFAULT_PARAMS_PATH})"
+    )
+
+
+def _recorded_sheet(platform: Mapping[str, Any]) -> str | None:
+    """The fabric sheet kind a run's ``platform`` block records (``fabric.fabric.kind``)."""
+    fabric = platform.get("fabric")
+    sheet = fabric.get("fabric") if isinstance(fabric, Mapping) else None
+    kind = sheet.get("kind") if isinstance(sheet, Mapping) else None
+    return None if kind is None else str(kind)

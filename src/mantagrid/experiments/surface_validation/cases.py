@@ -60,7 +60,7 @@ def validation_trials(options: ExperimentOptions) -> list[Trial]:
     surface with the parameters of that sheet, keyed ``surface-draped-`` for a draped one);
     a row made on other physics (another sheet, other defaults) runs again."""
     sheet, label, physics, draped = _fabric_side(options)
-    surface_sheet = {"fabric": "draped"} if draped else {}
+    surface_sheet = {"fabric": "draped" if draped else "taut"}
     surface_label = "surface-draped" if draped else "surface"
     trials = []
     for case, params in cases(options):

@@ -28,6 +28,15 @@ def tile_body_name(name: str) -> str:
     return f"tile_{name}"
 
 
+CONSTRAINT_ISLANDS = False
+"""Whether MuJoCo splits the constraints into islands (its default since 3.2). Each object
+on the surface is an island of its own, and with many objects the bookkeeping costs more
+than it saves: on 9x9 with 81 spheres a bare ``mj_step`` runs 30x real time without islands
+against 25x with them, the Platform loop 24x against 21x; on 3x3 with two objects no
+difference. The trajectories agree to 1e-8 m (the solver solves the same problem; a test
+checks it), so this is a choice of how to compute, not of the physics."""
+
+
 @dataclass(frozen=True)
 class SurfaceModel:
     model: mujoco.MjModel
@@ -52,6 +61,8 @@ def build_surface_model(
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.iterations = config.solver_iterations
     spec.option.noslip_iterations = config.noslip_iterations
+    if not CONSTRAINT_ISLANDS:
+        spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_ISLAND)
     extent = max(layout.width_m, layout.height_m) + 2 * params.margin_m
     spec.worldbody.add_geom(
         name="floor",
