@@ -1,7 +1,8 @@
 """The learning example's task, policies and episodes (shared by its three scripts).
 
-The task: ``mantagrid/ReachTilt-v0`` on a 1x1 grid of the surface backend, a sphere from a
-random start to a random target inside the module (at least 6 cm apart), tilt actions
+The task: ``mantagrid/ReachTilt-v0`` on a 1x1 grid of the surface backend (the taut sheet's
+parameters), a sphere from a random start to a random target inside the module (at least
+6 cm apart), tilt actions
 ``(θ_zx, θ_zy)`` of ±20°, 10 s per episode (100 control periods of 0.1 s). Reaching means
 the executor's rule: within 3 cm of the target, slower than 5 cm/s, for 1 s.
 
@@ -44,10 +45,13 @@ ENV_ID = "mantagrid/ReachTilt-v0"
 ENV_KWARGS: dict[str, Any] = {
     "grid": "1x1",
     "backend": "surface",
+    "backend_options": {"fabric": "taut"},
     "obj": "sphere",
     "time_limit_s": 10.0,
 }
-"""The task (``gymnasium.make(ENV_ID, **ENV_KWARGS)``)."""
+"""The task (``gymnasium.make(ENV_ID, **ENV_KWARGS)``). On the taut sheet's surface: the
+trained policies and ``docs/rl-learning.md`` were made on it, when it was the surface
+backend's default (until 0.6; the default is now the draped sheet's)."""
 
 CURVE_SEEDS = tuple(range(10_000, 10_020))
 """The fixed tasks of the learning curve's evaluations (20 episodes)."""

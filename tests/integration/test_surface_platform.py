@@ -245,3 +245,40 @@ def test_constraint_islands_are_off_and_would_not_change_the_physics() -> None:
     moved = np.linalg.norm(ends[0][:, :2] - np.array([(o.x, o.y) for o in scene.objects]), axis=1)
     assert moved.max() > 0.005  # the wave moves them: the comparison is not of resting objects
     assert np.abs(ends[0] - ends[1]).max() < 1e-6
+
+
+@pytest.mark.parametrize("update", ["period", "step"])
+@pytest.mark.parametrize("name", ["puck", "sphere"])
+def test_the_cloths_sideways_motion_carries_a_resting_object_with_it(
+    update: str, name: str
+) -> None:
+    """With ``cloth_carry_gain`` the objects step in the frame of the cloth under them: a
+    puck (its friction holds it on this 4.6° tilt) and a sphere (its rolling friction does)
+    move by what the cloth moved where they are, on top of what the tilt alone does."""
+    from mantagrid.surface.carry import CarrySample, predicted_displacement
+
+    layout = Layout(1, 1)
+    start = (0.05, -0.05)
+    commands = np.zeros(layout.n_actuators)
+    commands[[0, 1]] = 0.04  # the +y edge rises 4 cm
+    moved = {}
+    for gain in (0.0, 0.3):
+        params = FLAT.model_copy(update={"cloth_carry_gain": gain, "cloth_carry_length_m": 0.3})
+        platform = SurfacePlatform(layout, SurfaceConfig(tile_update=update), params=params)
+        platform.reset(Scene((PlacedObject(get_object(name), *start),)))
+        before = platform.true_positions()[name][:2].copy()
+        for k in range(20):
+            platform.apply(commands * min(1.0, (k + 1) / 10))
+        moved[gain] = platform.true_positions()[name][:2] - before
+    sample = CarrySample(commands, np.array([start]), np.zeros((1, 2)))
+    cloth = predicted_displacement(layout, 0.3, 0.3, sample)[0]
+    assert cloth[1] > 0.004  # towards the rising edge
+    np.testing.assert_allclose(moved[0.3] - moved[0.0], cloth, atol=0.1 * np.linalg.norm(cloth))
+
+
+def test_the_cloths_motion_is_fitted_on_a_draped_sheet_only() -> None:
+    from mantagrid.calibration.surface import calibrate
+    from mantagrid.platform.fabric import FabricPlatformConfig
+
+    with pytest.raises(ConfigError, match="draped sheet only"):
+        calibrate(fabric_config=FabricPlatformConfig.taut(), fit_cloth_carry=True)

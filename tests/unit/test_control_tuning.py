@@ -87,6 +87,8 @@ def test_a_trial_runs_with_its_sheets_tuning() -> None:
     assert sheet_of({"fabric": "taut"}) == "taut"
     assert sheet_of({"fabric_config": {"fabric": {"kind": "taut"}}}) == "taut"
     assert sheet_of({"fabric_config": {}}) == "draped"
-    assert sheet_of({"backend": "surface"}) is None
+    assert sheet_of({"backend": "surface"}) == "draped"  # the surface of the default sheet
+    assert sheet_of({"backend": "surface", "fabric": "taut"}) == "taut"
+    assert sheet_of({"backend": "mock"}) is None
     assert tuning_digest({"fabric": "taut"}) == ""  # the code's defaults are the taut sheet's
     assert tuning_digest({}) != "" and tuning_digest({}) == tuning_digest({"fabric": "draped"})

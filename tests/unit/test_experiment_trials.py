@@ -114,3 +114,35 @@ def test_surface_trials_run_the_surface_of_the_default_sheet_unless_told() -> No
     assert platform_fingerprint("surface", "taut") in taut.definition
     assert platform_fingerprint("surface", "taut") != platform_fingerprint("surface", "draped")
     assert tuning_digest(default.params) and not tuning_digest(taut.params)
+
+
+@pytest.mark.sim
+def test_surface_validation_with_a_surface_config_runs_those_parameters(tmp_path: Path) -> None:
+    """``surface validate --surface-config FILE``: the surface trials carry the file's whole
+    parameters (key and definition from their hash), are built from them, and run the
+    tuning of the sheet they stand for; the fabric trials are those without the option."""
+    from mantagrid.experiments.surface_validation import EXPERIMENT
+    from mantagrid.experiments.trials import sheet_of, trial_platform
+    from mantagrid.layout import Layout
+    from mantagrid.surface.params import save_params, sheet_params
+
+    params = sheet_params("draped").model_copy(update={"cloth_carry_gain": 0.2})
+    path = save_params(params, tmp_path / "carry.yaml")
+    plain = {t.key: t for t in EXPERIMENT.trials(ExperimentOptions(quick=True))}
+    with_file = EXPERIMENT.trials(ExperimentOptions(quick=True, surface_config=path))
+    assert len(with_file) == len(plain)
+    surface = [t for t in with_file if t.params["backend"] == "surface"]
+    assert surface
+    for trial in with_file:
+        if trial.params["backend"] == "fabric":
+            assert trial == plain[trial.key]
+            continue
+        assert trial.key.startswith("surface-cfg-") and trial.key not in plain
+        assert trial.params["surface_config"]["cloth_carry_gain"] == 0.2
+        assert sheet_of(trial.params) == "draped"
+        assert trial_backend_options(trial) == {"config": trial.params["surface_config"]}
+    platform = trial_platform(surface[0], Layout(2, 2))
+    assert platform.params.cloth_carry_gain == 0.2  # type: ignore[attr-defined]
+    assert EXPERIMENT.command(ExperimentOptions(quick=True, surface_config=path)) == (
+        f"mantagrid surface validate --quick --surface-config {path}"
+    )

@@ -9,6 +9,7 @@ import subprocess
 import sys
 import textwrap
 import warnings
+from typing import Any
 
 import numpy as np
 import pytest
@@ -372,3 +373,19 @@ def test_importing_mantagrid_rl_leaves_pettingzoo_and_mujoco_alone() -> None:
     assert done.returncode == 0, done.stderr
     assert "loaded: []" in done.stdout
     assert "then: True" in done.stdout
+
+
+def test_the_environments_surface_is_the_taut_sheets_unless_asked() -> None:
+    """The learning results were made on the taut sheet's surface: the environments keep it
+    as their default (rl.platforms.LEARNING_SURFACE_SHEET), the draped one on request."""
+    cases: list[tuple[dict[str, Any], str]] = [
+        ({}, "taut"),
+        ({"tracker_noise_m": 0.001}, "taut"),
+        ({"backend_options": {"fabric": "draped"}}, "draped"),
+    ]
+    for kwargs, sheet in cases:
+        env = ReachEnv(grid="1x1", **kwargs)
+        try:
+            assert env.platform.sheet == sheet, kwargs
+        finally:
+            env.close()

@@ -4,6 +4,7 @@ sags below the corners' patch, and its gradient is the derivative of its heights
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from mantagrid.surface import (
     save_params,
 )
 from mantagrid.surface.fit import ShapeSample, ShapeSearch, fit_shape
-from mantagrid.surface.shape import catenary_mid_sag
+from mantagrid.surface.shape import catenary_mid_sag, catenary_sag_table
 
 PARAMS = SurfaceParams(
     inner_edge_sag_m=0.02,
@@ -300,6 +301,28 @@ def test_a_cable_too_short_to_sag_is_taut_and_sag_falls_as_the_chord_grows() -> 
     assert float(catenary_mid_sag(0.5, 0.6, 0.4)) == 0.0  # the chord (0.64 m) is longer
     sags = catenary_mid_sag(0.5, 0.65, np.linspace(0.0, 0.4, 9))
     assert np.all(np.diff(sags) < 0.0)
+
+
+@pytest.mark.parametrize("slack", [1.05, 1.2, 1.3, 1.6])
+def test_the_surfaces_table_of_catenary_depths_is_the_catenary(slack: float) -> None:
+    """SurfaceShape interpolates a table of catenary_mid_sag (one call instead of Newton's
+    iterations every step): within 1e-6 m of it from level to past the taut rise."""
+    rises, depths = catenary_sag_table(0.5, slack * 0.5)
+    taut = math.sqrt((slack * 0.5) ** 2 - 0.25)
+    assert rises[0] == 0.0 and rises[-1] == pytest.approx(taut) and depths[-1] == 0.0
+    rise = np.linspace(0.0, 1.5 * taut, 20001)
+    exact = catenary_mid_sag(0.5, slack * 0.5, rise)
+    assert np.max(np.abs(np.interp(rise, rises, depths) - exact)) < 1e-6
+    shape = SurfaceShape(Layout(1, 1), DRAPED.model_copy(update={"slack_ratio": slack}))
+    heights = np.array([0.1, -0.05, 0.0, 0.2])  # rises of either sign
+    sag_h, sag_v, _ = shape.sags(heights)
+    grid = shape.corner_grid(heights)
+    np.testing.assert_allclose(
+        sag_h, catenary_mid_sag(0.5, slack * 0.5, grid[:, 1:] - grid[:, :-1]), atol=1e-6
+    )
+    np.testing.assert_allclose(
+        sag_v, catenary_mid_sag(0.5, slack * 0.5, grid[1:, :] - grid[:-1, :]), atol=1e-6
+    )
 
 
 def test_a_level_draped_platform_hangs_as_the_catenary_of_its_cloth() -> None:

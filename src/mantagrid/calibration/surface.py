@@ -31,8 +31,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 import mantagrid
+from mantagrid.errors import ConfigError
 from mantagrid.experiments.executors import TrialExecutor
 from mantagrid.experiments.trials import Trial
 from mantagrid.layout import Layout
@@ -41,6 +43,7 @@ from mantagrid.platform.base import FloatArray, PlacedObject, Platform, Scene
 from mantagrid.platform.fabric.config import DrapedSheet, FabricPlatformConfig
 from mantagrid.platform.surface.config import SurfaceConfig
 from mantagrid.platform.surface.platform import SurfacePlatform
+from mantagrid.surface.carry import CarrySample, carry_rmse, fit_carry
 from mantagrid.surface.fit import ShapeFit, ShapeSample, ShapeSearch, fit_shape
 from mantagrid.surface.params import SurfaceParams
 
@@ -56,6 +59,10 @@ RAMP_SLOPE = 0.4
 """The tilt ramps to 0.4 (22 degrees): every catalogue object breaks away on the fabric."""
 DAMPING_RANGE_PER_S = (0.0, 8.0)
 RESTING_SLOPE = 0.6
+CARRY_LENGTHS_M = tuple(float(v) for v in np.round(np.arange(0.1, 0.501, 0.025), 3))
+"""Decay lengths searched for the cloth's sideways motion: up to one pitch of the 2x2
+geometry (on 2x2 the fit cannot tell longer ones apart: 13.3 mm at 0.5 m, 12.9 mm at 2 m,
+and a longer one would let an actuator far away move the cloth on a large grid)."""
 """A draped sheet is fitted where objects can be: where it is no steeper than this (31
 degrees; beyond, every catalogue object slides). Its steep flanks by the raised actuators,
 where the cloth also moves sideways, would otherwise decide the fit."""
@@ -146,8 +153,13 @@ def measure_fabric_shapes(
     configs: Sequence[tuple[str, FloatArray]],
     progress: Progress,
     fabric_config: FabricPlatformConfig | None = None,
+    carry_out: list[CarrySample] | None = None,
 ) -> list[ShapeSample]:
-    """Hold each configuration on the bare fabric until it settles; sample its vertices."""
+    """Hold each configuration on the bare fabric until it settles; sample its vertices.
+
+    With ``carry_out`` (a draped sheet) also how far the cloth moved sideways from where it
+    hangs level: every vertex where objects can be in both, appended as one
+    :class:`CarrySample` per configuration but the level one (which must come first)."""
     from mantagrid.platform.fabric import FabricPlatform, TautSheet
 
     samples = []
@@ -164,6 +176,7 @@ def measure_fabric_shapes(
             (rows >= margin) & (rows < ny - margin) & (cols >= margin) & (cols < nx - margin)
         ).reshape(-1)
         draped = not isinstance(sheet, TautSheet)
+        level: tuple[FloatArray, NDArray[np.bool_]] | None = None
         for label, heights in configs:
             fabric.reset(Scene())
             for _ in range(SETTLE_PERIODS):
@@ -172,6 +185,21 @@ def measure_fabric_shapes(
             keep = inner & (
                 _vertex_slopes(all_vertices, (ny, nx)) <= RESTING_SLOPE if draped else True
             )
+            if carry_out is not None:
+                if level is None:
+                    if label != "level" or np.any(heights != 0.0):
+                        raise ValueError("the cloth's motion is measured from level: first")
+                    level = (all_vertices.copy(), keep.copy())
+                else:
+                    both = keep & level[1]
+                    carry_out.append(
+                        CarrySample(
+                            fabric.actuator_heights(),
+                            level[0][both, :2],
+                            all_vertices[both, :2] - level[0][both, :2],
+                            label,
+                        )
+                    )
             vertices = all_vertices[keep]
             points = np.column_stack([vertices[:, :2], vertices[:, 2] - rest])
             weight = LEVEL_WEIGHT if label == "level" else 1.0
@@ -344,6 +372,7 @@ def calibrate(
     work_dir: Path | None = None,
     fabric_config: FabricPlatformConfig | None = None,
     command: str | None = None,
+    fit_cloth_carry: bool = False,
 ) -> Calibration:
     """Fit the surface model to the fabric simulation of ``grid`` (on ``fabric_config``'s
     sheet; default the fabric backend's default): the static shapes here, the objects'
@@ -351,7 +380,9 @@ def calibrate(
     ``work_dir``, resumable; the same parameters, :func:`fit_objects_as_trials`).
 
     A draped sheet is fitted as one: its boundaries hang as the catenaries of its own
-    ``slack_ratio`` (not fitted), only the interior bump is, and it has no margin."""
+    ``slack_ratio`` (not fitted), only the interior bump is, and it has no margin; with
+    ``fit_cloth_carry`` its cloth's sideways motion is fitted too (:mod:`mantagrid.surface.carry`,
+    from the same held shapes), and the objects' paths are fitted with it."""
     layout = Layout.from_grid(grid)
     config = config or SurfaceConfig()
     fabric_config = fabric_config or FabricPlatformConfig()
@@ -361,9 +392,22 @@ def calibrate(
         base = SurfaceParams(margin_m=0.0, contact_offset_m=sheet.radius_m)
         search = ShapeSearch.draped(sheet.slack_ratio)
     configs = shape_configurations(layout, seed, n_random)
-    samples = measure_fabric_shapes(layout, configs, progress, fabric_config)
+    if fit_cloth_carry and not isinstance(sheet, DrapedSheet):
+        raise ConfigError("the cloth's sideways motion is fitted on a draped sheet only")
+    carry_samples: list[CarrySample] | None = [] if fit_cloth_carry else None
+    samples = measure_fabric_shapes(layout, configs, progress, fabric_config, carry_samples)
     fitted = [sample for sample in samples if not sample.label.startswith(HELD_OUT)]
     shape = fit_shape(layout, fitted, base, search)
+    carry = None
+    if carry_samples:
+        carry = fit_carry(
+            layout, [c for c in carry_samples if not c.label.startswith(HELD_OUT)], CARRY_LENGTHS_M
+        )
+        progress(
+            f"cloth's sideways motion: gain {carry.gain:.3f}, length {carry.length_m:.2f} m, "
+            f"RMSE {1000 * carry.rmse_m:.1f} mm "
+            f"(nothing moving: {1000 * carry.still_rmse_m:.1f} mm)"
+        )
     held_out = {
         sample.label: shape_rmse(layout, shape.params, sample)
         for sample in samples
@@ -373,8 +417,12 @@ def calibrate(
         f"shape fit: RMSE {1000 * shape.rmse_m:.1f} mm (bilinear patches alone "
         f"{1000 * shape.plane_rmse_m:.1f} mm)"
     )
-    calibration = Calibration(shape.params, shape, samples)
     params = shape.params
+    if carry is not None:
+        params = params.model_copy(
+            update={"cloth_carry_gain": carry.gain, "cloth_carry_length_m": carry.length_m}
+        )
+    calibration = Calibration(params, shape, samples)
     if objects and executor is not None:
         params = fit_objects_as_trials(
             grid, objects, params, config, executor, work_dir, calibration, progress, fabric_config
@@ -402,6 +450,22 @@ def calibrate(
         "shape_rmse_held_out_m": {k: round(v, 5) for k, v in held_out.items()},
         "trajectories": [t.to_dict() for t in calibration.trajectories],
     }
+    if carry is not None and carry_samples:
+        provenance["cloth_carry"] = {
+            "rmse_m": round(carry.rmse_m, 5),
+            "rmse_nothing_moving_m": round(carry.still_rmse_m, 5),
+            "lengths_searched_m": [min(CARRY_LENGTHS_M), max(CARRY_LENGTHS_M)],
+            "held_out_rmse_m": {
+                c.label: round(carry_rmse(layout, carry, c), 5)
+                for c in carry_samples
+                if c.label.startswith(HELD_OUT)
+            },
+            "held_out_rmse_nothing_moving_m": {
+                c.label: round(float(np.sqrt(np.mean(c.displacement**2))), 5)
+                for c in carry_samples
+                if c.label.startswith(HELD_OUT)
+            },
+        }
     calibration.params = SurfaceParams.model_validate(
         {**params.model_dump(), "provenance": provenance}
     )

@@ -53,6 +53,14 @@ def calibrate(
     executor: ExecutorOption = "local",
     address: AddressOption = None,
     fabric_config: FabricConfigOption = None,
+    cloth_carry: Annotated[
+        bool,
+        typer.Option(
+            "--cloth-carry",
+            help="a draped sheet: also fit the cloth's sideways motion (docs/surface.md), "
+            "before the objects' paths",
+        ),
+    ] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""
@@ -109,7 +117,8 @@ def calibrate(
             executor=trials_on,
             work_dir=out.with_name(out.stem + "-fits") if as_trials else None,
             fabric_config=sheet_config,
-            command=_calibrate_command(grid, objects, quick, seed, fabric_config),
+            command=_calibrate_command(grid, objects, quick, seed, fabric_config, cloth_carry),
+            fit_cloth_carry=cloth_carry,
         )
     path = save_params(result.params, out)
     figure = calibration_figure(result, layout, path.with_suffix(".png"))
@@ -117,7 +126,12 @@ def calibrate(
 
 
 def _calibrate_command(
-    grid: str, objects: str, quick: bool, seed: int, fabric_config: Path | None
+    grid: str,
+    objects: str,
+    quick: bool,
+    seed: int,
+    fabric_config: Path | None,
+    cloth_carry: bool = False,
 ) -> str:
     """The command line that makes a parameter file, for its provenance."""
     parts = ["mantagrid surface calibrate", f"--grid {grid}"]
@@ -129,6 +143,8 @@ def _calibrate_command(
         parts.append(f"--seed {seed}")
     if fabric_config is not None:
         parts.append(f"--fabric-config {fabric_config}")
+    if cloth_carry:
+        parts.append("--cloth-carry")
     return " ".join(parts)
 
 
@@ -140,6 +156,14 @@ def validate(
         str, typer.Option("--fabric", help="the fabric backend's sheet: draped (default) or taut")
     ] = DEFAULT_FABRIC,
     fabric_config: FabricConfigOption = None,
+    surface_config: Annotated[
+        Path | None,
+        typer.Option(
+            "--surface-config",
+            help="surface parameter file for the surface side (default: the one shipped for "
+            "the sheet)",
+        ),
+    ] = None,
     no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
 ) -> None:
     """Run the same scenarios on the fabric and the surface backends and compare them."""
@@ -157,6 +181,7 @@ def validate(
         show_progress=not no_progress,
         fabric=fabric,
         fabric_config=fabric_config,
+        surface_config=surface_config,
     )
 
 

@@ -45,6 +45,11 @@ class ExperimentOptions(ConfigModel):
     fabric_config: Path | None = Field(
         None, description="a whole fabric config (YAML; e.g. a calibration) instead of --fabric"
     )
+    surface_config: Path | None = Field(
+        None,
+        description="surface validation only: a surface parameter file (YAML) for the surface "
+        "side instead of the parameters shipped for the sheet",
+    )
     extra: dict[str, Any] = Field(default_factory=dict)
 
     @field_validator("backend", mode="before")

@@ -117,6 +117,9 @@ def sheet_of(params: Mapping[str, Any]) -> str | None:
     whose fitted parameters the surface backend runs (None without one, and off both)."""
     backend = str(params.get("backend", DEFAULT_BACKEND))
     if backend == "surface":
+        surface = params.get("surface_config")
+        if isinstance(surface, Mapping):  # the sheet its parameters stand for
+            return "taut" if surface.get("slack_ratio") is None else "draped"
         return str(params.get("fabric", DEFAULT_FABRIC))
     if backend not in (DEFAULT_BACKEND, "sim"):
         return None
@@ -154,6 +157,8 @@ def trial_backend_options(trial: Trial) -> dict[str, Any]:
     fabric config (``fabric_config``, a mapping), for the fabric."""
     if trial.params.get("fabric_config") is not None:
         return {"config": trial.params["fabric_config"]}
+    if trial.params.get("surface_config") is not None:
+        return {"config": trial.params["surface_config"]}
     fabric = trial.params.get("fabric")
     return {} if fabric is None else {"fabric": fabric}
 

@@ -120,8 +120,9 @@ def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
 
 
 def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
-    """``config``: a surface parameter file; ``fabric``: the sheet whose shipped parameters
-    to use (``draped``, the default, as the fabric's, or ``taut``). Not both."""
+    """``config``: a surface parameter file (or its contents, a mapping); ``fabric``: the
+    sheet whose shipped parameters to use (``draped``, the default, as the fabric's, or
+    ``taut``). Not both."""
     _only("surface", options, ("config", "fabric"))
     from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
     from mantagrid.surface.params import sheet_params
@@ -129,6 +130,11 @@ def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
     path, sheet = options.get("config"), options.get("fabric")
     if path is not None and sheet is not None:
         raise ConfigError("give the surface backend --fabric or --config, not both")
+    if isinstance(path, Mapping):  # the parameters themselves (what a trial passes)
+        from mantagrid.configuration import validate
+        from mantagrid.surface.params import SurfaceParams
+
+        return SurfacePlatform(layout, params=validate(SurfaceParams, path, "surface params"))
     if path is not None:
         return SurfacePlatform(layout, SurfaceConfig(params_file=path))
     return SurfacePlatform(layout, params=None if sheet is None else sheet_params(sheet))

@@ -18,6 +18,12 @@ from mantagrid.platform.registry import canonical_name, create_platform
 from mantagrid.platform.tracking import TrackerConfig
 
 SIMULATED = ("surface", "fabric", "mock")
+LEARNING_SURFACE_SHEET = "taut"
+"""The sheet whose surface parameters the environments' ``surface`` backend runs unless
+``backend_options`` name one (``{"fabric": "draped"}``) or a file (``{"config": ...}``):
+the taut sheet's, on which the learning example, its trained policies and the PID
+baselines of ``docs/rl-learning.md`` were made (the surface backend's own default is the
+draped sheet's since 0.6; the environments' PID baselines are not tuned for its well)."""
 
 
 def build_platform(
@@ -28,23 +34,28 @@ def build_platform(
 ) -> Platform:
     """The backend ``backend`` on ``layout``, its simulated tracker set to ``tracker``."""
     options = dict(options or {})
+    name = canonical_name(backend)
+    if name == "surface" and not options:
+        options = {"fabric": LEARNING_SURFACE_SHEET}
     if tracker is None or tracker == TrackerConfig():
         return create_platform(backend, layout, options)
-    name = canonical_name(backend)
     if name not in SIMULATED:
         raise ConfigError(
             f"tracker noise and dropouts are options of the simulated backends "
             f"({', '.join(SIMULATED)}), not of {backend!r}"
         )
-    if options:
+    if options and not (name == "surface" and options == {"fabric": LEARNING_SURFACE_SHEET}):
         raise ConfigError(
             f"with tracker noise or dropouts the {name} backend is built here and takes no "
             f"backend options (got {', '.join(sorted(options))}); pass a platform instead"
         )
     if name == "surface":
         from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+        from mantagrid.surface.params import sheet_params
 
-        return SurfacePlatform(layout, SurfaceConfig(tracker=tracker))
+        return SurfacePlatform(
+            layout, SurfaceConfig(tracker=tracker), sheet_params(LEARNING_SURFACE_SHEET)
+        )
     if name == "fabric":
         from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 

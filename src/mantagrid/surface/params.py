@@ -83,6 +83,19 @@ class SurfaceParams(ConfigModel):
     contact_offset_m: float = Field(
         0.01, ge=0.0, le=0.05, description="objects rest this far above the mid-surface"
     )
+    cloth_carry_gain: float = Field(
+        0.0,
+        ge=0.0,
+        le=5.0,
+        description="the cloth's sideways motion (surface/carry.py): a material point moves "
+        "towards a rising actuator by gain * exp(-r / cloth_carry_length_m) per metre of "
+        "the actuator's rise, r its distance from the actuator; the contact tiles move with "
+        "it, so that friction carries the objects as the draped cloth does; 0: off (a height "
+        "field only tilts)",
+    )
+    cloth_carry_length_m: float = Field(
+        0.25, gt=0.0, le=2.0, description="decay length of the cloth's sideways motion"
+    )
     linear_damping_per_s: dict[str, float] = Field(
         default_factory=dict,
         description="per object name: translational damping / mass (1/s), fitted to the fabric",

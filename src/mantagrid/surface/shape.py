@@ -78,6 +78,11 @@ class SurfaceShape:
             if params.slack_ratio is None
             else float(catenary_mid_sag(layout.pitch_m, params.slack_ratio * layout.pitch_m, 0.0))
         )
+        self._catenary_table = (
+            None
+            if params.slack_ratio is None
+            else catenary_sag_table(layout.pitch_m, params.slack_ratio * layout.pitch_m)
+        )
 
     # ------------------------------------------------------------------ sags
     def corner_grid(self, actuator_heights: ArrayLike) -> FloatArray:
@@ -148,10 +153,12 @@ class SurfaceShape:
         grid of heights: each boundary's catenary depth below its chord at mid-span; the
         interior bump scaled by the mean of its module's four boundaries' depth relative to
         level."""
-        pitch = self.layout.pitch_m
-        cloth = float(self.params.slack_ratio or 1.0) * pitch
-        sag_h = catenary_mid_sag(pitch, cloth, grid[..., :, 1:] - grid[..., :, :-1])
-        sag_v = catenary_mid_sag(pitch, cloth, grid[..., 1:, :] - grid[..., :-1, :])
+        assert self._catenary_table is not None
+        rises, depths = self._catenary_table
+        # the depth depends on the rise alone and not on its sign: one interpolation in the
+        # table of catenary_mid_sag (within 1e-7 m of it; a test checks)
+        sag_h = np.interp(np.abs(grid[..., :, 1:] - grid[..., :, :-1]), rises, depths)
+        sag_v = np.interp(np.abs(grid[..., 1:, :] - grid[..., :-1, :]), rises, depths)
         level = self._level_sag
         shrink = (
             sag_h[..., :-1, :] + sag_h[..., 1:, :] + sag_v[..., :, :-1] + sag_v[..., :, 1:]
@@ -457,3 +464,19 @@ def catenary_mid_sag(span_m: float, cloth_m: float, rise_m: ArrayLike) -> FloatA
     m = np.arcsinh(-rise / (2.0 * a * np.sinh(x)))
     sag = -0.5 * rise - a * (np.cosh(m) - np.cosh(m - x))
     return np.where(slack, sag, 0.0)
+
+
+CATENARY_TABLE_POINTS = 4097
+
+
+def catenary_sag_table(span_m: float, cloth_m: float) -> tuple[FloatArray, FloatArray]:
+    """:func:`catenary_mid_sag` tabulated over the rise, from level to where the cable goes
+    taut (``sqrt(cloth^2 - span^2)``; beyond it the depth is 0, as the table's last entry),
+    on points crowded towards that end, where the depth falls steeply."""
+    taut_rise = math.sqrt(max(cloth_m * cloth_m - span_m * span_m, 0.0))
+    # s in [0, 1] -> rise = taut_rise * (1 - (1 - s)^2): spacing shrinks towards the end
+    s = np.linspace(0.0, 1.0, CATENARY_TABLE_POINTS)
+    rises = taut_rise * (1.0 - (1.0 - s) ** 2)
+    depths = catenary_mid_sag(span_m, cloth_m, rises)
+    depths[-1] = 0.0
+    return rises, depths

@@ -60,8 +60,18 @@ def validation_trials(options: ExperimentOptions) -> list[Trial]:
     surface with the parameters of that sheet, keyed ``surface-draped-`` for a draped one);
     a row made on other physics (another sheet, other defaults) runs again."""
     sheet, label, physics, draped = _fabric_side(options)
-    surface_sheet = {"fabric": "draped" if draped else "taut"}
+    surface_sheet: dict[str, Any] = {"fabric": "draped" if draped else "taut"}
     surface_label = "surface-draped" if draped else "surface"
+    if options.surface_config is not None:  # the surface side runs these parameters
+        from mantagrid.platform.surface.config import SurfaceConfig
+        from mantagrid.surface.params import load_params
+
+        data = load_params(options.surface_config).model_dump(mode="json")
+        digest = config_digest(data)
+        surface_sheet = {"surface_config": data}
+        surface_label = f"surface-cfg-{digest}"
+        stepping = SurfaceConfig().model_dump(mode="json")
+        physics = {**physics, "surface": config_digest({"config": stepping, "params": data})}
     trials = []
     for case, params in cases(options):
         for backend in BACKENDS:

@@ -38,6 +38,8 @@ class SurfaceValidation:
             parts.append(f"--fabric-config {options.fabric_config}")
         elif options.fabric != DEFAULT_FABRIC:
             parts.append(f"--fabric {options.fabric}")
+        if options.surface_config is not None:
+            parts.append(f"--surface-config {options.surface_config}")
         return " ".join(parts)
 
     def trials(self, options: ExperimentOptions) -> list[Trial]:

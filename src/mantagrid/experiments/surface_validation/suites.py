@@ -16,8 +16,10 @@ from mantagrid.layout import Layout
 
 
 def _sheet(trial: Trial) -> dict[str, Any]:
-    """The fabric sheet the trial names, or its whole fabric config (none: the default)."""
-    return {k: trial.params[k] for k in ("fabric", "fabric_config") if k in trial.params}
+    """The fabric sheet the trial names, or its whole fabric config (none: the default), or
+    the surface parameters the surface side runs."""
+    keys = ("fabric", "fabric_config", "surface_config")
+    return {k: trial.params[k] for k in keys if k in trial.params}
 
 
 def _run_passing(trial: Trial, runs_dir: Path) -> dict[str, Any]:

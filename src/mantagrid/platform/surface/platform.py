@@ -26,8 +26,14 @@ from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, Sce
 from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
 from mantagrid.platform.surface.builder import SurfaceModel, build_surface_model
 from mantagrid.platform.surface.config import SurfaceConfig
-from mantagrid.platform.surface.tiles import PARKED_Z, TilePlanner, tilt_quaternions
+from mantagrid.platform.surface.tiles import (
+    PARKED_Z,
+    TilePlanner,
+    along_surface,
+    tilt_quaternions,
+)
 from mantagrid.platform.tracking import SimulatedTracker
+from mantagrid.surface.carry import cloth_velocity
 from mantagrid.surface.params import SurfaceParams, default_params, load_params
 from mantagrid.surface.polynomial import evaluate_patches, supports_polynomial
 from mantagrid.surface.shape import BoolArray, SurfaceShape
@@ -69,6 +75,8 @@ class SurfacePlatform(MujocoPlatform):
         self._sags: tuple[FloatArray, FloatArray, FloatArray] | None = None
         self._sag_heights = np.zeros(layout.n_actuators)
         self._rates = np.zeros(layout.n_actuators)
+        self._cloth: FloatArray | None = None
+        """'step' tiles: the cloth's velocity under each object this step (None: no carry)."""
         self._in_contact = np.zeros(0, dtype=bool)
         self._half_heights = np.zeros(0)
         self._tile_offset = self.config.rest_height_m + self.params.contact_offset_m
@@ -123,6 +131,7 @@ class SurfacePlatform(MujocoPlatform):
         self._heights = np.zeros(self.n_actuators)
         self._applied = np.zeros(self.n_actuators)
         self._rates = np.zeros(self.n_actuators)
+        self._cloth = None
         self._sags = None
         if self._planner is not None:
             self._planner.reset()
@@ -177,22 +186,33 @@ class SurfacePlatform(MujocoPlatform):
         assert self._planner is not None
         model = self.model
         data = self.data
+        n = len(self.built.objects)
         plan = self._planner.plan(
             self._heights,
             self._applied,
             steps,
-            data.qpos.reshape(-1, 7)[:, :3],
-            data.qvel.reshape(-1, 6)[:, :3],
-            data.qacc.reshape(-1, 6)[:, :3],
+            data.qpos[: 7 * n].reshape(n, 7)[:, :3],
+            data.qvel[: 6 * n].reshape(n, 6)[:, :3],
+            data.qacc[: 6 * n].reshape(n, 6)[:, :3],
         )
         capture = self._frames_to_capture(steps, tracker)
-        tiles = plan.positions.shape[1] > 0  # no objects: no tiles to place
+        tiles = n > 0  # no objects: no tiles to place
         mocap_pos, mocap_quat = data.mocap_pos, data.mocap_quat
+        cloth = None if plan.cloth is None else plan.cloth * self._touching()[None, :, None]
+        position = data.qpos[: 7 * n].reshape(n, 7)[:, :3]
+        linear = data.qvel[: 6 * n].reshape(n, 6)[:, :3]
+        dt = self._timestep_s
         for j in range(steps):
             if tiles:
                 mocap_pos[:] = plan.positions[j]
                 mocap_quat[:] = plan.quaternions[j]
-            mujoco.mj_step(model, data)
+            if cloth is None:
+                mujoco.mj_step(model, data)
+            else:  # the step in the frame of the cloth under each object
+                linear -= cloth[j]
+                mujoco.mj_step(model, data)
+                linear += cloth[j]
+                position += cloth[j] * dt
             if capture[j]:
                 self._capture()
         self._heights = plan.end_heights
@@ -239,7 +259,16 @@ class SurfacePlatform(MujocoPlatform):
                 self._sag_heights = self._heights.copy()
             if built.objects:
                 self._place_tiles(built, data, self._sags)
-            mujoco.mj_step(model, data)
+            cloth = self._cloth
+            if cloth is None:
+                mujoco.mj_step(model, data)
+            else:  # the step in the frame of the cloth under each object
+                n = len(built.objects)
+                linear = data.qvel[: 6 * n].reshape(n, 6)[:, :3]
+                linear -= cloth
+                mujoco.mj_step(model, data)
+                linear += cloth
+                data.qpos[: 7 * n].reshape(n, 7)[:, :3] += cloth * self._timestep_s
 
     def _place_tiles(
         self,
@@ -249,7 +278,8 @@ class SurfacePlatform(MujocoPlatform):
     ) -> None:
         # the model holds only the objects' free joints and their tiles (the only mocap
         # bodies), in scene order: plain views of qpos, qvel and mocap stand for gathers
-        pose = data.qpos.reshape(-1, 7)
+        n = len(built.objects)
+        pose = data.qpos[: 7 * n].reshape(n, 7)
         x = pose[:, 0]
         y = pose[:, 1]
         planes = (
@@ -262,8 +292,24 @@ class SurfacePlatform(MujocoPlatform):
         mocap_pos[:, 1] = y
         mocap_pos[:, 2] = np.where(on_sheet, z + self._tile_offset, PARKED_Z)
         data.mocap_quat[:] = tilt_quaternions(gx, gy, inv_norm)
+        if self.params.cloth_carry_gain > 0.0:
+            params = self.params
+            horizontal = cloth_velocity(
+                self.layout, params.cloth_carry_gain, params.cloth_carry_length_m, x, y, self._rates
+            )
+            horizontal *= (on_sheet & self._touching())[:, None]
+            self._cloth = along_surface(gx, gy, horizontal)
         if self.config.carry_on_rising_surface and rise.max() > 0.0:
             self._carry(built, data, rise, gx, gy, inv_norm, on_sheet)
+
+    def _touching(self) -> BoolArray:
+        """Which objects touch their tile now (only those does the cloth carry)."""
+        in_contact = self._in_contact
+        in_contact[:] = False
+        data = self.data
+        in_contact[data.contact.geom[: data.ncon].reshape(-1)] = True
+        touching: BoolArray = in_contact[self.built.tile_geom]
+        return touching
 
     def _carry(
         self,
@@ -288,7 +334,8 @@ class SurfacePlatform(MujocoPlatform):
             return
         scale = inv_norm[selected]
         normal = np.stack([-gx[selected] * scale, -gy[selected] * scale, scale], axis=1)
-        velocity = data.qvel.reshape(-1, 6)
+        n = len(built.objects)
+        velocity = data.qvel[: 6 * n].reshape(n, 6)
         linear = velocity[selected, :3]
         deficit = rise[selected] * scale - np.einsum("ij,ij->i", linear, normal)
         push = deficit > 0.0

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mantagrid.surface.carry import carry_directions
 from mantagrid.surface.polynomial import patch_coefficients, patch_values
 from mantagrid.surface.shape import FloatArray, SurfaceShape
 
@@ -57,6 +58,12 @@ def tilt_quaternions(
     return quat
 
 
+def along_surface(grad_x: FloatArray, grad_y: FloatArray, cloth: FloatArray) -> FloatArray:
+    """(n, 3): the horizontal cloth velocities ``cloth`` (n, 2) lifted onto the surface of
+    gradient (grad_x, grad_y) (the cloth moves along it, not through it)."""
+    return np.column_stack([cloth, grad_x * cloth[:, 0] + grad_y * cloth[:, 1]])
+
+
 @dataclass(frozen=True)
 class TilePlan:
     """The tiles of one period, step by step, and the actuators at its end."""
@@ -69,6 +76,9 @@ class TilePlan:
     """Actuator heights after the last step (relative to rest)."""
     end_rates: FloatArray
     """Actuator rates during the last step (m/s)."""
+    cloth: FloatArray | None = None
+    """(steps, objects, 3) velocity of the cloth under each object, along the surface (its
+    sideways motion), None when the surface has none."""
 
 
 class TilePlanner:
@@ -85,6 +95,8 @@ class TilePlanner:
         max_acceleration: float = 9.81,
     ) -> None:
         self.shape = shape
+        self.carry_gain = shape.params.cloth_carry_gain
+        self.carry_length_m = shape.params.cloth_carry_length_m
         self.timestep_s = timestep_s
         self.alpha = alpha
         self.tile_offset_m = tile_offset_m
@@ -126,9 +138,10 @@ class TilePlanner:
                 np.zeros((steps, 0, 3)), np.zeros((steps, 0, 4)), end_heights, end_rates
             )
         xy = self._predicted(position, velocity, acceleration, t)
-        if np.array_equal(target, heights):  # at rest: one surface for the whole period
-            still = np.stack([self.coefficients(heights), np.zeros_like(self._coeffs)], axis=1)
-            values, out_x, out_y = patch_values(self.shape, still, xy[:, 0], xy[:, 1])
+        still = np.array_equal(target, heights)
+        if still:  # at rest: one surface for the whole period
+            surface = np.stack([self.coefficients(heights), np.zeros_like(self._coeffs)], axis=1)
+            values, out_x, out_y = patch_values(self.shape, surface, xy[:, 0], xy[:, 1])
         else:
             # the surface of every step exactly, and its change over the step (the rise)
             path = np.concatenate([heights[None], step_heights])
@@ -151,11 +164,28 @@ class TilePlanner:
         positions = np.empty((steps * n, 3))
         positions[:, :2] = xy
         positions[:, 2] = np.where(on_sheet, z + lift, PARKED_Z)
+        quaternions = tilt_quaternions(grad_x, grad_y)
+        cloth = None
+        if self.carry_gain > 0.0:
+            if still:
+                cloth = np.zeros((steps, n, 3))
+            else:
+                # the cloth's motion per metre of rise where each object is at the period's
+                # start (it varies over half a metre; an object moves centimetres in a
+                # period), times each step's rates
+                weights = carry_directions(
+                    self.shape.layout, position[:, 0], position[:, 1], self.carry_length_m
+                )
+                rates = np.diff(path, axis=0) * (self.carry_gain / self.timestep_s)
+                horizontal = np.einsum("naj,sa->snj", weights, rates).reshape(-1, 2)
+                horizontal *= on_sheet[:, None]
+                cloth = along_surface(grad_x, grad_y, horizontal).reshape(steps, n, 3)
         return TilePlan(
             positions.reshape(steps, n, 3),
-            tilt_quaternions(grad_x, grad_y).reshape(steps, n, 4),
+            quaternions.reshape(steps, n, 4),
             end_heights,
             end_rates,
+            cloth,
         )
 
     def _schedule(self, steps: int) -> tuple[FloatArray, FloatArray]:
