@@ -38,3 +38,21 @@ def test_the_surface_backend_defaults_to_the_fabric_defaults_sheet() -> None:
 
     assert DEFAULT_SURFACE_SHEET == DEFAULT_SHEET
     assert default_params() == sheet_params(DEFAULT_SHEET)
+
+
+def test_the_shipped_surface_with_the_cloths_motion_is_the_draped_sheets() -> None:
+    """data/surface-draped-carry-2x2.yaml: the draped sheet's geometry with the fitted cloth
+    motion, made by the command its provenance names; the default surface has none."""
+    from importlib import resources
+
+    from mantagrid.surface.params import default_params, load_params
+
+    path = resources.files("mantagrid").joinpath("data/surface-draped-carry-2x2.yaml")
+    carry = load_params(str(path))
+    draped = default_params()
+    assert carry.slack_ratio == draped.slack_ratio == 1.3
+    assert carry.cloth_carry_gain > 0.0 and draped.cloth_carry_gain == 0.0
+    assert "--cloth-carry" in carry.provenance["made_by"]
+    assert carry.provenance["cloth_carry"]["rmse_m"] < carry.provenance["cloth_carry"][
+        "rmse_nothing_moving_m"
+    ]

@@ -111,28 +111,17 @@ def patch_values(
     modules, channels = coeffs.shape[:2]
     # (9, channels, n): coefficient a * 3 + b (of u^a v^b) of each point's module
     by_term = np.ascontiguousarray(coeffs.reshape(modules, channels, 9).transpose(2, 1, 0))
-    by_term = by_term.reshape(9 * channels, modules)
-    gathered = np.take(by_term, module, axis=1).reshape(9, channels, n)
-    powers_u = _powers(u)
-    powers_v = _powers(v)
-    # (9, 3, n): the weight of each coefficient in the value, d/du and d/dv
-    weights = np.empty((9, 3, n))
-    weights[:, 0] = (powers_u[0][:, None] * powers_v[0][None, :]).reshape(9, n)
-    weights[:, 1] = (powers_u[1][:, None] * powers_v[0][None, :]).reshape(9, n)
-    weights[:, 2] = (powers_u[0][:, None] * powers_v[1][None, :]).reshape(9, n)
-    values = np.einsum("mkn,mjn->kjn", gathered, weights)
+    term = by_term.reshape(9 * channels, modules)
+    near = np.take(term, module, axis=1).reshape(3, 3, channels, n)  # [a, b]: of u^a v^b
+    # Horner's rule, in v first: D_a = C[a,0] + v (C[a,1] + v C[a,2]) and its slope in v,
+    # then the value, its slope in u and in v from D_0 + u (D_1 + u D_2)
+    d = near[:, 0] + v * (near[:, 1] + v * near[:, 2])  # (3, channels, n)
+    dv = near[:, 1] + (2.0 * v) * near[:, 2]
+    values = np.empty((channels, 3, n))
+    values[:, 0] = d[0] + u * (d[1] + u * d[2])
+    values[:, 1] = d[1] + (2.0 * u) * d[2]
+    values[:, 2] = dv[0] + u * (dv[1] + u * dv[2])
     return values, (gc - gc_in) * pitch, (gr - gr_in) * pitch
-
-
-def _powers(t: FloatArray) -> FloatArray:
-    """(2, 3, n): the monomials (1, t, t^2) of each point and their derivatives (0, 1, 2t)."""
-    powers = np.zeros((2, 3, t.size))
-    powers[0, 0] = 1.0
-    powers[0, 1] = t
-    powers[0, 2] = t * t
-    powers[1, 1] = 1.0
-    powers[1, 2] = 2.0 * t
-    return powers
 
 
 def evaluate_patches(
