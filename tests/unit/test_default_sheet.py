@@ -53,6 +53,7 @@ def test_the_shipped_surface_with_the_cloths_motion_is_the_draped_sheets() -> No
     assert carry.slack_ratio == draped.slack_ratio == 1.3
     assert carry.cloth_carry_gain > 0.0 and draped.cloth_carry_gain == 0.0
     assert "--cloth-carry" in carry.provenance["made_by"]
-    assert carry.provenance["cloth_carry"]["rmse_m"] < carry.provenance["cloth_carry"][
-        "rmse_nothing_moving_m"
-    ]
+    assert (
+        carry.provenance["cloth_carry"]["rmse_m"]
+        < carry.provenance["cloth_carry"]["rmse_nothing_moving_m"]
+    )
