@@ -27,6 +27,7 @@ from mantagrid.platform.base import (
     Platform,
     Scene,
 )
+from mantagrid.platform.mujoco_warnings import route_mujoco_warnings
 from mantagrid.platform.tracking import SimulatedTracker, TrackerConfig
 
 _DIVERGENCE_WARNINGS = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")
@@ -72,6 +73,7 @@ class MujocoPlatform(Platform):
         tracker: TrackerConfig,
     ) -> None:
         super().__init__(layout, limits, control_period_s)
+        route_mujoco_warnings()  # MuJoCo's warnings to logging, once per kind
         steps = control_period_s / timestep_s
         if abs(steps - round(steps)) > 1e-6:
             raise SimulationError(
