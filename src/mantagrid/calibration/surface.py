@@ -34,6 +34,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 import mantagrid
+from mantagrid.calibration.surface_carry import (
+    HELD_OUT,
+    cloth_motion_provenance,
+    fit_cloth_motion,
+)
 from mantagrid.errors import ConfigError
 from mantagrid.experiments.executors import TrialExecutor
 from mantagrid.experiments.trials import Trial
@@ -43,12 +48,11 @@ from mantagrid.platform.base import FloatArray, PlacedObject, Platform, Scene
 from mantagrid.platform.fabric.config import DrapedSheet, FabricPlatformConfig
 from mantagrid.platform.surface.config import SurfaceConfig
 from mantagrid.platform.surface.platform import SurfacePlatform
-from mantagrid.surface.carry import CarrySample, carry_rmse, fit_carry
+from mantagrid.surface.carry import CarrySample
 from mantagrid.surface.fit import ShapeFit, ShapeSample, ShapeSearch, fit_shape
 from mantagrid.surface.params import SurfaceParams
 
 ROLLING_SHAPES = ("sphere", "ellipsoid")
-HELD_OUT = "held-out "
 """Label prefix of shape samples that are measured and reported but not fitted."""
 SETTLE_PERIODS = 20
 LEVEL_WEIGHT = 3.0
@@ -59,10 +63,6 @@ RAMP_SLOPE = 0.4
 """The tilt ramps to 0.4 (22 degrees): every catalogue object breaks away on the fabric."""
 DAMPING_RANGE_PER_S = (0.0, 8.0)
 RESTING_SLOPE = 0.6
-CARRY_LENGTHS_M = tuple(float(v) for v in np.round(np.arange(0.1, 0.501, 0.025), 3))
-"""Decay lengths searched for the cloth's sideways motion: up to one pitch of the 2x2
-geometry (on 2x2 the fit cannot tell longer ones apart: 13.3 mm at 0.5 m, 12.9 mm at 2 m,
-and a longer one would let an actuator far away move the cloth on a large grid)."""
 """A draped sheet is fitted where objects can be: where it is no steeper than this (31
 degrees; beyond, every catalogue object slides). Its steep flanks by the raised actuators,
 where the cloth also moves sideways, would otherwise decide the fit."""
@@ -398,16 +398,7 @@ def calibrate(
     samples = measure_fabric_shapes(layout, configs, progress, fabric_config, carry_samples)
     fitted = [sample for sample in samples if not sample.label.startswith(HELD_OUT)]
     shape = fit_shape(layout, fitted, base, search)
-    carry = None
-    if carry_samples:
-        carry = fit_carry(
-            layout, [c for c in carry_samples if not c.label.startswith(HELD_OUT)], CARRY_LENGTHS_M
-        )
-        progress(
-            f"cloth's sideways motion: gain {carry.gain:.3f}, length {carry.length_m:.2f} m, "
-            f"RMSE {1000 * carry.rmse_m:.1f} mm "
-            f"(nothing moving: {1000 * carry.still_rmse_m:.1f} mm)"
-        )
+    carry = fit_cloth_motion(layout, carry_samples, progress) if carry_samples else None
     held_out = {
         sample.label: shape_rmse(layout, shape.params, sample)
         for sample in samples
@@ -451,21 +442,7 @@ def calibrate(
         "trajectories": [t.to_dict() for t in calibration.trajectories],
     }
     if carry is not None and carry_samples:
-        provenance["cloth_carry"] = {
-            "rmse_m": round(carry.rmse_m, 5),
-            "rmse_nothing_moving_m": round(carry.still_rmse_m, 5),
-            "lengths_searched_m": [min(CARRY_LENGTHS_M), max(CARRY_LENGTHS_M)],
-            "held_out_rmse_m": {
-                c.label: round(carry_rmse(layout, carry, c), 5)
-                for c in carry_samples
-                if c.label.startswith(HELD_OUT)
-            },
-            "held_out_rmse_nothing_moving_m": {
-                c.label: round(float(np.sqrt(np.mean(c.displacement**2))), 5)
-                for c in carry_samples
-                if c.label.startswith(HELD_OUT)
-            },
-        }
+        provenance["cloth_carry"] = cloth_motion_provenance(layout, carry, carry_samples)
     calibration.params = SurfaceParams.model_validate(
         {**params.model_dump(), "provenance": provenance}
     )
@@ -606,52 +583,3 @@ def fit_objects_as_trials(
         calibration.trajectories.append(fit)
         _report(fit, progress)
     return params.model_copy(update={"linear_damping_per_s": damping, "object_friction": friction})
-
-
-def calibration_figure(calibration: Calibration, layout: Layout, path: Any) -> Any:
-    """Fabric beside surface: cross-sections of three shapes and the object paths."""
-    from mantagrid.plotting import figure_grid, save_figure
-    from mantagrid.surface.shape import SurfaceShape
-
-    shape = SurfaceShape(layout, calibration.params)
-    n_shapes = min(3, len(calibration.samples))
-    fig, axes = figure_grid(1, n_shapes + 1, (4.2 * (n_shapes + 1), 3.6))
-    y_line = layout.module_center(0)[1]
-    for ax, sample in zip(axes[0], calibration.samples[:n_shapes], strict=False):
-        pts = sample.points
-        near = np.abs(pts[:, 1] - y_line) < 1e-3 + 0.02
-        order = np.argsort(pts[near, 0])
-        ax.plot(pts[near, 0][order], 100 * pts[near, 2][order], "o", ms=4, label="fabric")
-        xs = np.linspace(pts[:, 0].min(), pts[:, 0].max(), 300)
-        z, on = shape.height(xs, np.full_like(xs, y_line), sample.actuator_heights)
-        ax.plot(xs[on], 100 * z[on], "-", label="surface")
-        ax.set_title(f"{sample.label} (y = {y_line:+.2f} m)")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("height (cm)")
-        ax.legend(loc="best", fontsize=8)
-    ax = axes[0][n_shapes]
-    for trajectory in calibration.trajectories:
-        (line,) = ax.plot(
-            trajectory.fabric_track[:, 0],
-            trajectory.fabric_track[:, 1],
-            "-",
-            lw=1.5,
-            label=f"{trajectory.object_name}",
-        )
-        ax.plot(
-            trajectory.surface_track[:, 0],
-            trajectory.surface_track[:, 1],
-            "--",
-            lw=1.2,
-            color=line.get_color(),
-        )
-    ax.set_title("tilt ramp: x(t), fabric (solid) vs surface (dashed)")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("x (m)")
-    if calibration.trajectories:
-        ax.legend(loc="best", fontsize=7)
-    else:
-        ax.text(
-            0.5, 0.5, "no object paths fitted", ha="center", va="center", transform=ax.transAxes
-        )
-    return save_figure(fig, path)

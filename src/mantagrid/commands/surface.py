@@ -65,7 +65,7 @@ def calibrate(
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""
     from mantagrid.calibration.surface import calibrate as run_calibration
-    from mantagrid.calibration.surface import calibration_figure
+    from mantagrid.calibration.surface_figure import calibration_figure
     from mantagrid.commands.common import check_executor
     from mantagrid.errors import ConfigError
     from mantagrid.layout import Layout

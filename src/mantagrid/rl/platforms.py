@@ -35,16 +35,16 @@ def build_platform(
     """The backend ``backend`` on ``layout``, its simulated tracker set to ``tracker``."""
     options = dict(options or {})
     name = canonical_name(backend)
-    if name == "surface" and not options:
-        options = {"fabric": LEARNING_SURFACE_SHEET}
     if tracker is None or tracker == TrackerConfig():
+        if name == "surface" and not options:
+            options = {"fabric": LEARNING_SURFACE_SHEET}
         return create_platform(backend, layout, options)
     if name not in SIMULATED:
         raise ConfigError(
             f"tracker noise and dropouts are options of the simulated backends "
             f"({', '.join(SIMULATED)}), not of {backend!r}"
         )
-    if options and not (name == "surface" and options == {"fabric": LEARNING_SURFACE_SHEET}):
+    if options:
         raise ConfigError(
             f"with tracker noise or dropouts the {name} backend is built here and takes no "
             f"backend options (got {', '.join(sorted(options))}); pass a platform instead"

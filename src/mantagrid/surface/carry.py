@@ -101,14 +101,7 @@ def fit_carry(
     best: CarryFit | None = None
     for length in lengths_m:
         unit = np.concatenate(
-            [
-                np.einsum(
-                    "paj,a->pj",
-                    carry_directions(layout, s.level_xy[:, 0], s.level_xy[:, 1], length),
-                    s.heights,
-                ).reshape(-1)
-                for s in samples
-            ]
+            [predicted_displacement(layout, 1.0, length, s).reshape(-1) for s in samples]
         )
         denominator = float(unit @ unit)
         gain = max(0.0, float(unit @ measured) / denominator) if denominator > 0 else 0.0
