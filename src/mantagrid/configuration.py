@@ -12,9 +12,16 @@ from __future__ import annotations
 import json
 from collections.abc import Collection, Mapping
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import Annotated, Any, ClassVar, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Strict, ValidationError
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    SerializerFunctionWrapHandler,
+    Strict,
+    ValidationError,
+    model_serializer,
+)
 
 from mantagrid.errors import ConfigError
 
@@ -34,6 +41,19 @@ class ConfigModel(BaseModel):
     model is built in Python, not read from a file)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    omitted_when_none: ClassVar[frozenset[str]] = frozenset()
+    """Optional keys left out of the dumps while they are None: a key added with a neutral
+    default leaves the dumps of the configs that do not set it as they were (and so the
+    hashes that key stored experiment rows)."""
+
+    @model_serializer(mode="wrap")
+    def _omit_unset_options(self, handler: SerializerFunctionWrapHandler) -> Any:
+        data = handler(self)
+        if self.omitted_when_none and isinstance(data, dict):
+            for key in self.omitted_when_none:
+                if key in data and data[key] is None:
+                    del data[key]
+        return data
 
     def __init__(self, **data: Any) -> None:
         try:

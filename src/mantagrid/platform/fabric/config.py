@@ -136,10 +136,20 @@ class ActuatorConfig(ConfigModel):
     first-order filter with time constant ``timeconst_s`` stands for that loop's response.
     """
 
+    omitted_when_none = frozenset({"max_speed_m_s"})
+
     kp_n_per_m: float = Field(20000.0, gt=0.0, description="servo stiffness")
     carriage_mass_kg: float = Field(0.2, gt=0.0, le=50.0)
     damping_ratio: float = Field(1.0, gt=0.0, le=5.0, description="servo damping ratio")
     timeconst_s: float = Field(0.05, ge=0.0, le=2.0, description="command filter (0 = none)")
+    max_speed_m_s: float | None = Field(
+        None,
+        gt=0.0,
+        le=10.0,
+        description="speed limit (m/s; the firmware's is 0.15): the filter follows a "
+        "reference that slews at most this fast (mantagrid.platform.actuator_speed); "
+        "None: the filter alone, unlimited",
+    )
 
 
 class FabricPlatformConfig(ConfigModel):

@@ -21,6 +21,7 @@ import numpy as np
 
 from mantagrid.events import Event
 from mantagrid.layout import Layout
+from mantagrid.platform.actuator_speed import SpeedLimitedReference
 from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, Scene
 from mantagrid.platform.fabric.builder import BuiltModel, build_model
 from mantagrid.platform.fabric.config import FabricPlatformConfig
@@ -41,6 +42,12 @@ class FabricPlatform(MujocoPlatform):
             self.config.tracker,
         )
         self._built: BuiltModel | None = None
+        max_speed = self.config.actuator.max_speed_m_s
+        self._ramp = (
+            None
+            if max_speed is None
+            else SpeedLimitedReference(layout.n_actuators, max_speed, self.config.timestep_s)
+        )
         self._settled_fabric: tuple[FloatArray, FloatArray, FloatArray] | None = None
 
     # ------------------------------------------------------------------ model access
@@ -75,6 +82,9 @@ class FabricPlatform(MujocoPlatform):
         if self._data is None:
             self._data = mujoco.MjData(built.model)
         data = self._data
+        self._applied = np.zeros(self.n_actuators)
+        if self._ramp is not None:
+            self._ramp.reset(self._applied)
         self._settle_fabric()
         # place the objects on the sagging sheet, then let them seat
         for index, obj in enumerate(scene.objects):
@@ -94,7 +104,8 @@ class FabricPlatform(MujocoPlatform):
         return self._start_tracking(scene)
 
     def _hold_commands(self, applied: FloatArray) -> None:
-        self.data.ctrl[self.built.actuator_ctrl] = applied
+        if self._ramp is None:  # else each step's reference, in _advance
+            self.data.ctrl[self.built.actuator_ctrl] = applied
 
     # ------------------------------------------------------------------ queries
     def actuator_heights(self) -> FloatArray:
@@ -111,8 +122,16 @@ class FabricPlatform(MujocoPlatform):
 
     # ------------------------------------------------------------------ internals
     def _advance(self, n: int) -> None:
-        if n > 0:
+        if n <= 0:
+            return
+        if self._ramp is None:
             mujoco.mj_step(self.model, self.data, nstep=n)
+            return
+        model, data, ramp = self.model, self.data, self._ramp
+        ctrl = self.built.actuator_ctrl
+        for _ in range(n):  # the speed-limited reference, step by step
+            data.ctrl[ctrl] = ramp.advance(self._applied)
+            mujoco.mj_step(model, data)
 
     def _settle_fabric(self) -> None:
         """Let the sheet sag into shape alone (cached per model) and restore that state."""

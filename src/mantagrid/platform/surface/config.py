@@ -15,6 +15,8 @@ class SurfaceConfig(ConfigModel):
     """Everything the surface backend needs besides the layout, the scene and the surface
     parameters (those come from a calibration file, ``params_file``)."""
 
+    omitted_when_none = frozenset({"actuator_max_speed_m_s"})
+
     params_file: Path | None = Field(
         None,
         description="surface parameters (YAML from `mantagrid surface calibrate`); "
@@ -26,6 +28,14 @@ class SurfaceConfig(ConfigModel):
     stroke_m: float = Field(0.2, gt=0.0, le=1.0, description="actuators move ±stroke")
     actuator_timeconst_s: float = Field(
         0.05, ge=0.0, le=2.0, description="first-order lag of the actuators (as the fabric's)"
+    )
+    actuator_max_speed_m_s: float | None = Field(
+        None,
+        gt=0.0,
+        le=10.0,
+        description="speed limit of the actuators (m/s; the firmware's is 0.15): the lag "
+        "follows a reference that slews at most this fast "
+        "(mantagrid.platform.actuator_speed); None: the lag alone, unlimited",
     )
     sag_refresh_m: float = Field(
         0.002,

@@ -22,6 +22,7 @@ import numpy as np
 
 from mantagrid.events import Event
 from mantagrid.layout import Layout
+from mantagrid.platform.actuator_speed import SpeedLimitedReference
 from mantagrid.platform.base import ActuatorLimits, FloatArray, Observation, Scene
 from mantagrid.platform.mujoco_base import MujocoPlatform, yaw_quaternion
 from mantagrid.platform.surface.builder import SurfaceModel, build_surface_model
@@ -69,6 +70,12 @@ class SurfacePlatform(MujocoPlatform):
         )
         tau = self.config.actuator_timeconst_s
         self._alpha = 1.0 if tau == 0.0 else 1.0 - math.exp(-self.config.timestep_s / tau)
+        max_speed = self.config.actuator_max_speed_m_s
+        self._ramp = (
+            None
+            if max_speed is None
+            else SpeedLimitedReference(layout.n_actuators, max_speed, self.config.timestep_s)
+        )
         self.shape = SurfaceShape(layout, params)
         self._built: SurfaceModel | None = None
         self._heights = np.zeros(layout.n_actuators)
@@ -131,6 +138,8 @@ class SurfacePlatform(MujocoPlatform):
         self._heights = np.zeros(self.n_actuators)
         self._applied = np.zeros(self.n_actuators)
         self._rates = np.zeros(self.n_actuators)
+        if self._ramp is not None:
+            self._ramp.reset(self._heights)
         self._cloth = None
         self._sags = None
         if self._planner is not None:
@@ -194,6 +203,7 @@ class SurfacePlatform(MujocoPlatform):
             data.qpos[: 7 * n].reshape(n, 7)[:, :3],
             data.qvel[: 6 * n].reshape(n, 6)[:, :3],
             data.qacc[: 6 * n].reshape(n, 6)[:, :3],
+            None if self._ramp is None else self._ramp.path(self._applied, steps),
         )
         capture = self._frames_to_capture(steps, tracker)
         tiles = n > 0  # no objects: no tiles to place
@@ -250,8 +260,10 @@ class SurfacePlatform(MujocoPlatform):
         alpha = self._alpha
         refresh = self.config.sag_refresh_m
         per_second = 1.0 / self.config.timestep_s
+        ramp = self._ramp
         for _ in range(n):
-            step = alpha * (self._applied - self._heights)
+            target = self._applied if ramp is None else ramp.advance(self._applied)
+            step = alpha * (target - self._heights)
             self._heights += step
             self._rates = step * per_second
             if self._sags is None or np.max(np.abs(self._heights - self._sag_heights)) > refresh:

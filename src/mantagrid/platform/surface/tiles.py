@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mantagrid.platform.actuator_speed import lag_path
 from mantagrid.surface.carry import carry_directions
 from mantagrid.surface.polynomial import patch_coefficients, patch_values
 from mantagrid.surface.shape import FloatArray, SurfaceShape
@@ -124,11 +125,22 @@ class TilePlanner:
         position: FloatArray,
         velocity: FloatArray,
         acceleration: FloatArray,
+        references: FloatArray | None = None,
     ) -> TilePlan:
         """The tiles for ``steps`` physics steps from actuator ``heights`` towards ``target``,
-        for objects at ``position`` (n, 3) moving at ``velocity`` and ``acceleration``."""
+        for objects at ``position`` (n, 3) moving at ``velocity`` and ``acceleration``.
+        With ``references`` ((steps, actuators), a speed-limited reference:
+        :mod:`mantagrid.platform.actuator_speed`) the lag follows those instead of
+        ``target``."""
         keep, t = self._schedule(steps)
-        step_heights = target + (heights - target) * keep[:, None]  # (steps, actuators)
+        if references is None:
+            step_heights = target + (heights - target) * keep[:, None]  # (steps, actuators)
+            still = np.array_equal(target, heights)
+        else:
+            step_heights = lag_path(heights, references, self.alpha)
+            still = np.array_equal(references[0], heights) and np.array_equal(
+                references[-1], heights
+            )
         end_heights = step_heights[-1]
         before_last = step_heights[-2] if steps > 1 else heights
         end_rates = (end_heights - before_last) * (1.0 / self.timestep_s)
@@ -138,7 +150,6 @@ class TilePlanner:
                 np.zeros((steps, 0, 3)), np.zeros((steps, 0, 4)), end_heights, end_rates
             )
         xy = self._predicted(position, velocity, acceleration, t)
-        still = np.array_equal(target, heights)
         if still:  # at rest: one surface for the whole period
             surface = np.stack([self.coefficients(heights), np.zeros_like(self._coeffs)], axis=1)
             values, out_x, out_y = patch_values(self.shape, surface, xy[:, 0], xy[:, 1])
