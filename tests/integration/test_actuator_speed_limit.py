@@ -97,9 +97,7 @@ def test_levelling_at_the_firmwares_speed_does_not_throw_a_resting_sphere(update
 def test_the_fabric_actuators_move_no_faster_than_the_limit() -> None:
     layout = Layout(1, 1)
     taut = FabricPlatformConfig.taut()
-    config = taut.model_copy(
-        update={"actuator": ActuatorConfig(max_speed_m_s=FIRMWARE_SPEED_M_S)}
-    )
+    config = taut.model_copy(update={"actuator": ActuatorConfig(max_speed_m_s=FIRMWARE_SPEED_M_S)})
     platform = FabricPlatform(layout, config)
     platform.reset(Scene(()))
     command = np.array([0.1, -0.1, -0.1, 0.1])

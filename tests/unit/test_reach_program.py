@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 from mantagrid.errors import ConfigError, PointOutsideError
@@ -86,3 +88,28 @@ def test_bad_reach_config(kwargs: dict[str, object]) -> None:
 def test_a_target_outside_the_workspace_is_refused() -> None:
     with pytest.raises(PointOutsideError):
         ReachProgram(LAYOUT, ReachTask(get_object("sphere"), (0.0, 0.0), (2.0, 0.0)))
+
+
+def _handover_jumps(blend_s: float) -> tuple[str, list[float]]:
+    """The outcome of a closed-loop pass M0 -> M1, and the largest change of any commanded
+    height from each period to the next over the four periods from the hand-over."""
+    memory = MemoryRecorder()
+    task = ReachTask(get_object("sphere"), LAYOUT.module_center(0), LAYOUT.module_center(1))
+    config = ReachConfig(mode="closed-loop", closed_loop={"handover_blend_s": blend_s})
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        result = run_reach(platform, task, config, recorders=[memory])
+    handover = next(e.time_s for _, e in memory.events if e.kind == "handover")
+    times = [s.observation.time_s for s in memory.steps]
+    first = next(i for i, t in enumerate(times) if t >= handover - 1e-9)
+    commanded = [s.commanded for s in memory.steps[first : first + 5]]
+    jumps = [float(abs(b - a).max()) for a, b in itertools.pairwise(commanded)]
+    return result.outcome, jumps
+
+
+def test_a_bumpless_hand_over_blends_the_pass_into_the_brake() -> None:
+    outcome, at_once = _handover_jumps(0.0)
+    assert outcome == "reached"
+    blended_outcome, blended = _handover_jumps(0.3)  # three periods of blending
+    assert blended_outcome == "reached"
+    # at once: the pass's slope gives way to the brake's commands in one period
+    assert at_once[0] > 2 * max(blended[:3])

@@ -88,6 +88,14 @@ class ClosedLoopConfig(ConfigModel):
     catch_time_s: float = Field(3.0, gt=0.0)
     brake_gain: float = Field(1.5, ge=0.0, description="tilt (rad) per m/s while braking")
     brake_until_mps: float = Field(0.05, ge=0.0)
+    handover_blend_s: float = Field(
+        0.0,
+        ge=0.0,
+        le=5.0,
+        description="a bumpless hand-over: over this time the pass's last heights blend "
+        "into the brake's (the source's own actuators into level), so that the boundary "
+        "under the object does not jump; 0: the brake's at once",
+    )
 
 
 class LaneConfig(ConfigModel):

@@ -82,6 +82,14 @@ class _Finished(Exception):
 ProgramGen = Generator[ActuatorRequest, Observation, ReachResult]
 
 
+def _blended(
+    start: Mapping[int, float], end: Mapping[int, float], weight: float
+) -> dict[int, float]:
+    """Every actuator of ``start`` a ``weight`` of the way to its height in ``end`` (level,
+    0, where ``end`` has none: a source module's own actuators after a pass)."""
+    return {a: h + weight * (end.get(a, 0.0) - h) for a, h in start.items()}
+
+
 class ReachProgram:
     """The step-by-step program of one reach task (see the module docstring)."""
 
@@ -335,6 +343,7 @@ class ReachProgram:
         h = 0.0
         elapsed = 0.0
         crossed = False
+        last_pass: dict[int, float] = {}
         far_fraction = cfg.far_side_fraction
         progress: deque[float] = deque(maxlen=max(2, int(round(1.0 / self.period_s))))
         while elapsed < window_s or (
@@ -356,8 +365,11 @@ class ReachProgram:
             near = self._past_boundary(src, dst) > -(self.task.obj.footprint_radius_m + 0.03)
             if near and self._speed() < 0.02:
                 far_fraction = min(cfg.far_side_max_fraction, far_fraction + 0.05)
-            heights = self._pass_heights(src, dst, h, far_side_m=-far_fraction * h)
-            yield from self._step("pass", self._steer(src, dst, heights))
+            heights = self._steer(
+                src, dst, self._pass_heights(src, dst, h, far_side_m=-far_fraction * h)
+            )
+            last_pass = heights
+            yield from self._step("pass", heights)
             elapsed += self.period_s
             if self._past_boundary(src, dst) >= cfg.handover_margin_m:
                 crossed = True
@@ -380,9 +392,17 @@ class ReachProgram:
             stuck_m=self.dead.stuck_m,
         )
         elapsed = 0.0
-        while elapsed < cfg.catch_time_s and self._speed() > cfg.brake_until_mps:
+        blend_steps = int(round(cfg.handover_blend_s / self.period_s))
+        k = 0
+        while elapsed < cfg.catch_time_s and (
+            self._speed() > cfg.brake_until_mps or k < blend_steps
+        ):
             step = brake.step(self._xy(), self._xy())
-            yield from self._step("catch", step.commands)
+            k += 1
+            commands = step.commands
+            if k <= blend_steps:  # bumpless: from the pass's last heights into the brake's
+                commands = _blended(last_pass, commands, k / (blend_steps + 1))
+            yield from self._step("catch", commands)
             elapsed += self.period_s
         catch_target = (
             self.task.target if dst == self.target_module else self.layout.module_center(dst)
