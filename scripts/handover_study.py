@@ -14,6 +14,9 @@ For each variant (``none`` is the code as it is) it runs
 
 - **multi-object**: the multi-object experiment's cases (the paper's two with four seeds),
   objects delivered within 0.03 m, and the failures' outcomes;
+- **the reach suite** (``--suite N``): the first N tasks of the randomized reach suite
+  (``mantagrid experiment reach-suite``, its draws and time limits), tasks reached and
+  the failures' outcomes;
 - **passing** (``--passing``, surface only): the surface validation's 28 passes, each
   compared with the module that the draped fabric's stored validation row ends in
   (``docs/results/surface-validation-fitted/rows``, made with the code as it is).
@@ -24,7 +27,7 @@ Usage::
 
     python scripts/handover_study.py [--variants none,speed=0.15,blend=0.3]
         [--backend surface|fabric] [--cases 2x2-paper,3x3-two-spheres] [--seeds N]
-        [--passing] [--out docs/results/handover]
+        [--suite N] [--passing] [--out docs/results/handover]
 """
 
 from __future__ import annotations
@@ -40,10 +43,13 @@ from typing import Any
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from mantagrid.experiments import get_experiment
 from mantagrid.experiments.multi_object.cases import CASES, SEEDS, case_tasks
+from mantagrid.experiments.options import ExperimentOptions
+from mantagrid.experiments.reach_suite.experiment import TIMEOUT_BASE_S, TIMEOUT_PER_HOP_S
 from mantagrid.experiments.surface_validation.cases import OBJECTS, PASS_DESTINATIONS, PASS_MODES
 from mantagrid.layout import Layout
-from mantagrid.objects import get_object
+from mantagrid.objects import get_object, resolve_object
 from mantagrid.platform.base import Platform
 from mantagrid.platform.fabric import FabricPlatform
 from mantagrid.platform.fabric.config import ActuatorConfig, load_config
@@ -115,6 +121,28 @@ def multi_object(variant: Variant, cases: list[str], seeds: int | None) -> list[
     return rows
 
 
+def suite(variant: Variant, count: int) -> str:
+    """The first ``count`` reach-suite tasks: tasks reached, and the failures' outcomes."""
+    trials = get_experiment("reach-suite").trials(ExperimentOptions(backend=variant.backend))
+    reached = 0
+    failures: Counter[str] = Counter()
+    for trial in trials[:count]:
+        p = trial.params
+        platform = variant.platform(p["grid"])
+        timeout = TIMEOUT_BASE_S + TIMEOUT_PER_HOP_S * int(p["hops"])
+        config = variant.reach_config(platform, mode=p["mode"], timeout_s=timeout)
+        task = ReachTask(resolve_object(p["object_spec"]), tuple(p["start"]), tuple(p["target"]))
+        result = run_reach(platform, task, config, seed=trial.seed)
+        platform.close()
+        reached += result.success
+        if not result.success:
+            failures[result.outcome] += 1
+    text = ", ".join(f"{k} {v}" for k, v in sorted(failures.items())) or "—"
+    line = f"| {variant.label} | {reached} / {min(count, len(trials))} | {text} |"
+    print(line, flush=True)
+    return line
+
+
 def passing(variant: Variant) -> str:
     layout = Layout.from_grid("2x2")
     agree, total, differ = 0, 0, []
@@ -151,6 +179,7 @@ def main() -> None:
     parser.add_argument(
         "--seeds", type=int, default=None, help="seeds per case (default: the experiment's)"
     )
+    parser.add_argument("--suite", type=int, default=0, help="also the first N reach-suite tasks")
     parser.add_argument("--passing", action="store_true", help="also the 28 passes (surface)")
     parser.add_argument("--out", type=Path, default=Path("docs/results/handover"))
     args = parser.parse_args()
@@ -159,8 +188,11 @@ def main() -> None:
     t0 = time.perf_counter()
     mo_rows: list[str] = []
     pass_rows: list[str] = []
+    suite_rows: list[str] = []
     for variant in variants:
         mo_rows += multi_object(variant, cases, args.seeds)
+        if args.suite:
+            suite_rows.append(suite(variant, args.suite))
         if args.passing:
             pass_rows.append(passing(variant))
     command = "python scripts/handover_study.py " + " ".join(
@@ -182,6 +214,15 @@ def main() -> None:
         "|---|---|---|---|---|",
         *mo_rows,
     ]
+    if suite_rows:
+        lines += [
+            "",
+            f"## The reach suite's first {args.suite} tasks",
+            "",
+            "| variant | reached | failures |",
+            "|---|---|---|",
+            *suite_rows,
+        ]
     if pass_rows:
         lines += [
             "",

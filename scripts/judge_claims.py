@@ -36,40 +36,45 @@ def _rows(folder: Path, part: str) -> list[dict[str, Any]]:
     return [r for r in rows if mode is None or r.get("mode", mode) == mode]
 
 
-def _parse(specs: list[str]) -> dict[str, Path]:
+def _parse(specs: list[str]) -> dict[str, list[Path]]:
+    """PART=FOLDER[,FOLDER...] specs: each part's folders (their rows are judged together,
+    for instance a case run into a folder of its own)."""
     names = {p.name for p in PARTS}
-    out = {}
+    out: dict[str, list[Path]] = {}
     for spec in specs:
-        part, _, folder = spec.partition("=")
-        if part not in names or not folder:
+        part, _, text = spec.partition("=")
+        if part not in names or not text:
             raise SystemExit(f"--part {spec!r}: expected PART=FOLDER, PART one of {sorted(names)}")
-        if not (Path(folder) / "rows").is_dir():
-            raise SystemExit(f"--part {spec!r}: {folder}/rows is not a folder")
-        out[part] = Path(folder)
+        for folder in text.split(","):
+            if not (Path(folder) / "rows").is_dir():
+                raise SystemExit(f"--part {spec!r}: {folder}/rows is not a folder")
+            out.setdefault(part, []).append(Path(folder))
     return out
 
 
-def _markdown(results: list[ClaimResult], folders: dict[str, Path]) -> str:
+def _markdown(results: list[ClaimResult], folders: dict[str, list[Path]]) -> str:
     lines = [
         "| claim | paper | ours | verdict | rows |",
         "|---|---|---|---|---|",
     ]
     for r in results:
-        folder = folders.get(r.claim.part)
+        where = ", ".join(str(f) for f in folders.get(r.claim.part, [])) or "—"
         lines.append(
             f"| {r.claim.statement} | {r.claim.paper} | {r.judgement.ours} | {r.verdict_text} "
-            f"| {folder if folder else '—'} |"
+            f"| {where} |"
         )
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--part", action="append", default=[], help="PART=FOLDER (repeatable)")
+    parser.add_argument(
+        "--part", action="append", default=[], help="PART=FOLDER[,FOLDER...] (repeatable)"
+    )
     parser.add_argument("--markdown", type=Path, help="also write the verdicts as a table")
     args = parser.parse_args()
     folders = _parse(args.part)
-    rows = {part: _rows(folder, part) for part, folder in folders.items()}
+    rows = {part: [r for f in fs for r in _rows(f, part)] for part, fs in folders.items()}
     results = judge_all(rows)
     for r in results:
         print(f"{r.verdict_text:28s} {r.claim.id:40s} {r.judgement.ours}")

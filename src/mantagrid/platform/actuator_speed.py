@@ -5,7 +5,7 @@ The real actuators are steppers under a proportional position loop (``firmware/P
 1 m/s²). Both simulated backends model that loop as a first-order lag of time constant
 ``tau`` (0.05 s) with no speed limit: a step of ``h`` starts at ``h / tau``, so a pass's
 0.32 m swing of one actuator starts at 6.4 m/s, and the cloth at a rising boundary can throw
-a resting object up (``docs/fabric.md``, "The actuators' speed").
+a resting object up (``docs/fabric.md``, "Thrown at the hand-over").
 
 With a limit ``v`` the reference that the lag follows moves towards the command by at most
 ``v * dt`` per physics step. A first-order lag of a reference that moves no faster than

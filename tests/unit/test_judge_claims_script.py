@@ -1,0 +1,43 @@
+"""scripts/judge_claims.py: a part may take several folders (a case run into a folder of
+its own), and their rows are judged together."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "judge_claims.py"
+RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results" / "draped-calibrated"
+
+
+def _script() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("judge_claims", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_part_takes_several_folders(tmp_path: Path) -> None:
+    script = _script()
+    for name in ("a", "b"):
+        (tmp_path / name / "rows").mkdir(parents=True)
+    spec = f"multi-object={tmp_path / 'a'},{tmp_path / 'b'}"
+    assert script._parse([spec]) == {"multi-object": [tmp_path / "a", tmp_path / "b"]}
+    with pytest.raises(SystemExit, match="is not a folder"):
+        script._parse([f"multi-object={tmp_path / 'a'},{tmp_path / 'missing'}"])
+    with pytest.raises(SystemExit, match="expected PART=FOLDER"):
+        script._parse(["nonsense=" + str(tmp_path / "a")])
+
+
+def test_the_3x3_case_is_judged_from_its_own_folder() -> None:
+    script = _script()
+    folders = [RESULTS / "multi-object", RESULTS / "multi-object-3x3"]
+    rows = [r for f in folders for r in script._rows(f, "multi-object")]
+    verdicts = {r.claim.statement: r for r in script.judge_all({"multi-object": rows})}
+    three = next(r for s, r in verdicts.items() if "3x3 in simulation" in s)
+    assert "1 of 4 runs" in three.judgement.ours  # the stored rows: seed 0 only
+    assert three.verdict_text == "does not hold"
