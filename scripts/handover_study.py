@@ -17,9 +17,10 @@ For each variant (``none`` is the code as it is) it runs
 - **the reach suite** (``--suite N``): the first N tasks of the randomized reach suite
   (``mantagrid experiment reach-suite``, its draws and time limits), tasks reached and
   the failures' outcomes;
-- **passing** (``--passing``, surface only): the surface validation's 28 passes, each
-  compared with the module that the draped fabric's stored validation row ends in
-  (``docs/results/surface-validation-fitted/rows``, made with the code as it is).
+- **passing** (``--passing``; ``--pass-modes`` to choose timed, closed-loop): the surface
+  validation's 28 passes, each compared with the module that the draped fabric's stored
+  validation row ends in (``docs/results/surface-validation-fitted/rows``, made with the
+  code as it is).
 
 on ``--backend surface`` (the draped sheet's surface, the default) or ``--backend fabric``
 (``--fabric-config``, default the fitted draped sheet), and writes ``--out``/summary.md.
@@ -27,7 +28,7 @@ Usage::
 
     python scripts/handover_study.py [--variants none,speed=0.15,blend=0.3]
         [--backend surface|fabric] [--cases 2x2-paper,3x3-two-spheres] [--seeds N]
-        [--suite N] [--passing] [--out docs/results/handover]
+        [--suite N] [--passing [--pass-modes closed-loop]] [--out docs/results/handover]
 """
 
 from __future__ import annotations
@@ -143,10 +144,10 @@ def suite(variant: Variant, count: int) -> str:
     return line
 
 
-def passing(variant: Variant) -> str:
+def passing(variant: Variant, modes: list[str]) -> str:
     layout = Layout.from_grid("2x2")
     agree, total, differ = 0, 0, []
-    for mode in PASS_MODES:
+    for mode in modes:
         for dst in PASS_DESTINATIONS:
             for name in OBJECTS:
                 row = FABRIC_ROWS / f"{FABRIC_PREFIX}-pass-{mode}-M0-M{dst}-{name}.json"
@@ -180,7 +181,10 @@ def main() -> None:
         "--seeds", type=int, default=None, help="seeds per case (default: the experiment's)"
     )
     parser.add_argument("--suite", type=int, default=0, help="also the first N reach-suite tasks")
-    parser.add_argument("--passing", action="store_true", help="also the 28 passes (surface)")
+    parser.add_argument("--passing", action="store_true", help="also the validation's passes")
+    parser.add_argument(
+        "--pass-modes", default=",".join(PASS_MODES), help="the passes' modes (comma-separated)"
+    )
     parser.add_argument("--out", type=Path, default=Path("docs/results/handover"))
     args = parser.parse_args()
     variants = [Variant(v, args.backend, args.fabric_config) for v in args.variants.split(",")]
@@ -194,10 +198,14 @@ def main() -> None:
         if args.suite:
             suite_rows.append(suite(variant, args.suite))
         if args.passing:
-            pass_rows.append(passing(variant))
-    command = "python scripts/handover_study.py " + " ".join(
-        a for a in sys.argv[1:] if not a.startswith("--out")
-    )
+            pass_rows.append(passing(variant, args.pass_modes.split(",")))
+    given = sys.argv[1:]
+    kept = [
+        a
+        for i, a in enumerate(given)
+        if not (a.startswith("--out") or given[i - 1 : i] == ["--out"])
+    ]
+    command = "python scripts/handover_study.py " + " ".join(kept)
     where = (
         "the draped sheet's surface"
         if args.backend == "surface"
@@ -208,12 +216,15 @@ def main() -> None:
         "",
         f"Made by `{command.strip()}` (the draped control tuning).",
         "",
-        "## Multi-object (closed loop): objects within 0.03 m",
-        "",
-        "| variant | case | objects | runs with all | failures |",
-        "|---|---|---|---|---|",
-        *mo_rows,
     ]
+    if mo_rows:
+        lines += [
+            "## Multi-object (closed loop): objects within 0.03 m",
+            "",
+            "| variant | case | objects | runs with all | failures |",
+            "|---|---|---|---|---|",
+            *mo_rows,
+        ]
     if suite_rows:
         lines += [
             "",
@@ -227,7 +238,7 @@ def main() -> None:
         lines += [
             "",
             "## Passing: the module each object ends in, against the draped fabric's stored "
-            "rows (28 passes)",
+            f"rows ({args.pass_modes})",
             "",
             "| variant | agree | disagreements |",
             "|---|---|---|",
@@ -236,7 +247,10 @@ def main() -> None:
     lines += ["", f"Wall time: {time.perf_counter() - t0:.0f} s."]
     args.out.mkdir(parents=True, exist_ok=True)
     name = "summary.md" if args.backend == "surface" else "fabric.md"
-    (args.out / name).write_text("\n".join(lines) + "\n")
+    text = "\n".join(lines) + "\n"
+    while "\n\n\n" in text:
+        text = text.replace("\n\n\n", "\n\n")
+    (args.out / name).write_text(text)
 
 
 if __name__ == "__main__":
