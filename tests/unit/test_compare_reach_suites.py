@@ -3,22 +3,12 @@ counted, other draws refused."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "compare_reach_suites.py"
-
-
-def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("compare_reach_suites", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _folder(root: Path, prefix: str, results: dict[str, tuple[bool, float]]) -> Path:
@@ -36,8 +26,10 @@ def _folder(root: Path, prefix: str, results: dict[str, tuple[bool, float]]) -> 
     return root / prefix
 
 
-def test_tasks_are_matched_and_agreement_counted(tmp_path: Path) -> None:
-    script = _script()
+def test_tasks_are_matched_and_agreement_counted(
+    tmp_path: Path, load_script: Callable[[str], ModuleType]
+) -> None:
+    script = load_script("compare_reach_suites")
     fabric = _folder(
         tmp_path,
         "cfg-0cb9150f37-",
@@ -63,8 +55,8 @@ def test_tasks_are_matched_and_agreement_counted(tmp_path: Path) -> None:
     )
 
 
-def test_other_draws_are_refused(tmp_path: Path) -> None:
-    script = _script()
+def test_other_draws_are_refused(tmp_path: Path, load_script: Callable[[str], ModuleType]) -> None:
+    script = load_script("compare_reach_suites")
     a = _folder(tmp_path, "surface-", {"t000-2x2-cube-closed-loop": (True, 0.02)})
     b = _folder(tmp_path, "taut-", {"t000-2x2-cube-closed-loop": (True, 0.02)})
     moved = json.loads((b / "rows" / "taut-t000-2x2-cube-closed-loop.json").read_text())

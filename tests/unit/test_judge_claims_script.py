@@ -3,26 +3,19 @@ its own), and their rows are judged together."""
 
 from __future__ import annotations
 
-import importlib.util
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "judge_claims.py"
 RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results" / "draped-calibrated"
 
 
-def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("judge_claims", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_a_part_takes_several_folders(tmp_path: Path) -> None:
-    script = _script()
+def test_a_part_takes_several_folders(
+    tmp_path: Path, load_script: Callable[[str], ModuleType]
+) -> None:
+    script = load_script("judge_claims")
     for name in ("a", "b"):
         (tmp_path / name / "rows").mkdir(parents=True)
     spec = f"multi-object={tmp_path / 'a'},{tmp_path / 'b'}"
@@ -33,8 +26,10 @@ def test_a_part_takes_several_folders(tmp_path: Path) -> None:
         script._parse(["nonsense=" + str(tmp_path / "a")])
 
 
-def test_the_3x3_case_is_judged_from_its_own_folder() -> None:
-    script = _script()
+def test_the_3x3_case_is_judged_from_its_own_folder(
+    load_script: Callable[[str], ModuleType],
+) -> None:
+    script = load_script("judge_claims")
     folders = [RESULTS / "multi-object", RESULTS / "multi-object-3x3"]
     rows = [r for f in folders for r in script._rows(f, "multi-object")]
     verdicts = {r.claim.statement: r for r in script.judge_all({"multi-object": rows})}
