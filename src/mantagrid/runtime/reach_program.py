@@ -377,6 +377,14 @@ class ReachProgram:
         if not crossed:
             yield from self._hold_level(1.0)
             return
+        yield from self._catch(dst, last_pass)
+
+    def _catch(
+        self, dst: int, last_pass: Mapping[int, float]
+    ) -> Generator[ActuatorRequest, Observation, None]:
+        """The hand-over to ``dst`` after a closed-loop crossing: brake (blended in from the
+        pass's ``last_pass`` heights when ``handover_blend_s`` is set), then position."""
+        cfg = self.config.closed_loop
         self._event("handover", f"{self.name} crossed into M{dst}; braking", module=dst)
         # brake: a pure damper on the destination (tilt against the velocity), then position
         # control towards the destination's centre (or the task's target when it is there)

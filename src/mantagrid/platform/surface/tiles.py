@@ -133,14 +133,7 @@ class TilePlanner:
         :mod:`mantagrid.platform.actuator_speed`) the lag follows those instead of
         ``target``."""
         keep, t = self._schedule(steps)
-        if references is None:
-            step_heights = target + (heights - target) * keep[:, None]  # (steps, actuators)
-            still = np.array_equal(target, heights)
-        else:
-            step_heights = lag_path(heights, references, self.alpha)
-            still = np.array_equal(references[0], heights) and np.array_equal(
-                references[-1], heights
-            )
+        step_heights, still = self._height_path(heights, target, keep, references)
         end_heights = step_heights[-1]
         before_last = step_heights[-2] if steps > 1 else heights
         end_rates = (end_heights - before_last) * (1.0 / self.timestep_s)
@@ -198,6 +191,22 @@ class TilePlanner:
             end_rates,
             cloth,
         )
+
+    def _height_path(
+        self,
+        heights: FloatArray,
+        target: FloatArray,
+        keep: FloatArray,
+        references: FloatArray | None,
+    ) -> tuple[FloatArray, bool]:
+        """(steps, actuators) heights after each step, and whether they stay where they
+        are: the lag towards ``target`` (``keep``: the share still to go after each step),
+        or towards each step's speed-limited ``references``."""
+        if references is None:
+            path: FloatArray = target + (heights - target) * keep[:, None]
+            return path, bool(np.array_equal(target, heights))
+        still = np.array_equal(references[0], heights) and np.array_equal(references[-1], heights)
+        return lag_path(heights, references, self.alpha), bool(still)
 
     def _schedule(self, steps: int) -> tuple[FloatArray, FloatArray]:
         """For a period of ``steps`` steps: the share of the height change still to go after
