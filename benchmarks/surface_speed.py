@@ -14,10 +14,18 @@ that keeps every actuator moving, amplitude 0.05 m), the surface's speed-up over
 sanity check: a fast scene that drops its objects is no result). Then it prints the targets
 of the issue, PASS or MISS with the measured figure (printed, not asserted).
 
-For the surface it also runs the same model under a bare ``mj_step`` loop (tiles frozen),
-and the step-by-step tile placement (``--tile-update step``-style, the loop before the
-period planning), so that the loop's overhead over the physics comes from one run:
-``loop / bare`` is the share of the wall time that is MuJoCo's (1.0: no overhead).
+For the surface it also runs, from the same start,
+
+- the **replay**: the loop's own tiles, recorded step by step in an untimed run, stepped
+  again by ``mujoco.rollout`` (MuJoCo's C loop, no Python per step). It ends in the loop's
+  state to the bit (printed: ``replay diff``), so it is the physics of exactly the loop's
+  motion, and ``loop / replay`` is the share of the loop's wall time that is MuJoCo's
+  (1.0: no overhead). The targets use it.
+- a **bare** ``mj_step`` loop with the tiles frozen where the reset left them: a scene at
+  rest, whose contacts cost MuJoCo less per step than the moving scene's (``loop / bare``,
+  the figure of 0.6 and before, mixes the loop's overhead with that difference);
+- the step-by-step tile placement (``--tile-update step``-style, the loop before the
+  period planning).
 
 The surface runs a warm-up and then ``--repeats`` runs of each variant, interleaved, best
 kept (this shared machine's speed changes by up to 2x within a minute: only figures from
@@ -42,6 +50,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import mujoco
 import numpy as np
+from mujoco import rollout
 from numpy.typing import NDArray
 
 from mantagrid.layout import Layout
@@ -49,6 +58,7 @@ from mantagrid.objects import get_object, with_name
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
 from mantagrid.platform.fabric import FabricPlatform
 from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+from mantagrid.platform.surface.tiles import TilePlan
 
 FloatArray = NDArray[np.float64]
 
@@ -80,10 +90,18 @@ class Measurement:
     off_platform: int
     """Objects reported off the platform (worst run)."""
     bare_rtf: float | None = None
-    """Surface only: a bare ``mj_step`` loop on the same model (tiles frozen), for the share
-    of MuJoCo in the time and as a reference of the machine's speed in this run."""
+    """Surface only: a bare ``mj_step`` loop on the same model (tiles frozen)."""
+    replay_rtf: float | None = None
+    """Surface only: the loop's own tile motion stepped by ``mujoco.rollout``."""
+    replay_diff_m: float | None = None
+    """Largest difference of the replay's final ``qpos`` from the loop's (0: the same)."""
     step_rtf: float | None = None
     """Surface only: the same loop with the tiles placed before every physics step."""
+
+    @property
+    def overhead_share(self) -> float | None:
+        """loop / replay: the share of the loop's wall time that is MuJoCo's."""
+        return None if self.replay_rtf is None else self.rtf / self.replay_rtf
 
     @property
     def rtf(self) -> float:
@@ -156,6 +174,57 @@ def off_platform(observations: Sequence[Observation]) -> int:
     )
 
 
+TILE_CONTROLS = int(mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+FULL_PHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+@dataclass(frozen=True)
+class Recording:
+    """One untimed run of the loop: its start, the tiles of every step, its end."""
+
+    initial_state: FloatArray
+    warmstart: FloatArray
+    tiles: FloatArray
+    """(steps, 7 * tiles): mocap positions then quaternions, as rollout's controls."""
+    final_qpos: FloatArray
+
+
+def record_tiles(
+    platform: SurfacePlatform, scene: Scene, commands: Sequence[FloatArray]
+) -> Recording:
+    """Run the loop once, keeping the tiles its planner gives every physics step."""
+    platform.reset(scene)
+    model, data = platform.model, platform.data
+    initial = np.empty(mujoco.mj_stateSize(model, FULL_PHYSICS))
+    mujoco.mj_getState(model, data, initial, FULL_PHYSICS)
+    warmstart = data.qacc_warmstart.copy()
+    planner = platform.tile_planner
+    if planner is None:
+        raise SystemExit("the replay needs the period tiles (tile_update='period')")
+    plan = planner.plan
+    rows: list[FloatArray] = []
+
+    def recording_plan(*args: object, **kwargs: object) -> TilePlan:
+        tiles = plan(*args, **kwargs)  # type: ignore[arg-type]
+        if tiles.cloth is not None:
+            raise SystemExit("the replay cannot step the cloth's carry (cloth_carry_gain > 0)")
+        steps = tiles.positions.shape[0]
+        rows.append(
+            np.concatenate(
+                [tiles.positions.reshape(steps, -1), tiles.quaternions.reshape(steps, -1)], axis=1
+            )
+        )
+        return tiles
+
+    planner.plan = recording_plan  # type: ignore[method-assign]
+    try:
+        for command in commands:
+            platform.apply(command)
+    finally:
+        del planner.plan  # the class's method again
+    return Recording(initial, warmstart, np.concatenate(rows), data.qpos.copy())
+
+
 def timed_run(
     platform: Platform, scene: Scene, commands: Sequence[FloatArray]
 ) -> tuple[float, int]:
@@ -187,6 +256,9 @@ class Runner:
         self.commands = wave_commands(layout, periods)
         self.walls: list[float] = []
         self.bare_walls: list[float] = []
+        self.replay_walls: list[float] = []
+        self.replay_diff_m: float | None = None
+        self._recording: Recording | None = None
         self.off = 0
 
     def run(self, keep: bool = True) -> None:
@@ -207,8 +279,31 @@ class Runner:
             mujoco.mj_step(model, data)
         self.bare_walls.append(time.perf_counter() - t0)
 
+    def run_replay(self) -> None:
+        """The loop's own tiles stepped again by ``mujoco.rollout`` from the same start (the
+        first call records them in an untimed run of the loop)."""
+        assert isinstance(self.platform, SurfacePlatform)
+        if self._recording is None:
+            self._recording = record_tiles(self.platform, self.scene, self.commands)
+        recording = self._recording
+        model = self.platform.model
+        data = mujoco.MjData(model)
+        t0 = time.perf_counter()
+        states, _ = rollout.rollout(
+            model,
+            data,
+            recording.initial_state,
+            recording.tiles[None],
+            control_spec=TILE_CONTROLS,
+            initial_warmstart=recording.warmstart,
+        )
+        self.replay_walls.append(time.perf_counter() - t0)
+        qpos = states[0, -1, 1 : 1 + model.nq]  # the FULLPHYSICS state: time, then qpos
+        self.replay_diff_m = float(np.max(np.abs(qpos - recording.final_qpos), initial=0.0))
+
     def result(self, step: Runner | None = None) -> Measurement:
         bare = self.simulated_s / min(self.bare_walls) if self.bare_walls else None
+        replay = self.simulated_s / min(self.replay_walls) if self.replay_walls else None
         step_rtf = None if step is None else step.simulated_s / min(step.walls)
         self.platform.close()
         return Measurement(
@@ -218,6 +313,8 @@ class Runner:
             min(self.walls),
             self.off,
             bare,
+            replay,
+            self.replay_diff_m,
             step_rtf,
         )
 
@@ -237,6 +334,7 @@ def bench(case: Case, args: argparse.Namespace) -> list[Measurement]:
         if i < args.repeats:
             surface.run()
             surface.run_bare()
+            surface.run_replay()
             step.run()
         if fabric is not None and i < fabric_repeats:
             fabric.run()
@@ -249,7 +347,8 @@ def bench(case: Case, args: argparse.Namespace) -> list[Measurement]:
 
 HEADER = (
     f"{'scene':>9} {'backend':>8} {'grid':>5} {'objects':>12} {'step ms':>8} {'sim s':>6} "
-    f"{'wall s':>8} {'RTF':>8} {'speed-up':>9} {'off':>4} {'bare RTF':>9} {'loop/bare':>9} "
+    f"{'wall s':>8} {'RTF':>8} {'speed-up':>9} {'off':>4} {'replay RTF':>10} "
+    f"{'loop/replay':>11} {'replay diff':>11} {'bare RTF':>9} {'loop/bare':>9} "
     f"{'step-tiles RTF':>14}"
 )
 
@@ -261,25 +360,28 @@ def format_row(case: Case, m: Measurement, fabric: Measurement | None) -> str:
         f"{m.timestep_s * 1e3:>8g} {m.simulated_s:>6g} {m.wall_s:>8.3f} {m.rtf:>7.2f}x "
         f"{speedup:>9} {m.off_platform:>4}"
     )
-    if m.bare_rtf is None:
+    if m.bare_rtf is None or m.replay_rtf is None or m.overhead_share is None:
         return row
     step = "" if m.step_rtf is None else f"{m.step_rtf:>13.1f}x"
-    return row + f" {m.bare_rtf:>8.1f}x {m.rtf / m.bare_rtf:>9.2f} {step:>14}"
+    return row + (
+        f" {m.replay_rtf:>9.1f}x {m.overhead_share:>11.2f} {m.replay_diff_m or 0.0:>11.1e}"
+        f" {m.bare_rtf:>8.1f}x {m.rtf / m.bare_rtf:>9.2f} {step:>14}"
+    )
 
 
 def target_lines(surface: dict[str, Measurement]) -> list[str]:
     """The targets for the surface backend, PASS or MISS with the measured figure."""
     lines = []
     for name, text, minimum, share in (
-        ("3x3-2obj", "3x3: Platform loop / bare mj_step >= 0.8", 0.8, True),
-        ("9x9-81", "9x9 with 81 spheres: Platform loop / bare mj_step >= 0.8", 0.8, True),
+        ("3x3-2obj", "3x3: Platform loop / its replay in MuJoCo >= 0.8", 0.8, True),
+        ("9x9-81", "9x9 with 81 spheres: Platform loop / its replay >= 0.8", 0.8, True),
         ("9x9-81", "9x9 with 81 spheres >= 40x real time on one core", 40.0, False),
     ):
         m = surface.get(name)
         if m is None:
             lines.append(f"  {text}: not run")
             continue
-        value = m.rtf / m.bare_rtf if share and m.bare_rtf else m.rtf
+        value = (m.overhead_share or 0.0) if share else m.rtf
         lines.append(
             f"  {text}: {'PASS' if value >= minimum else 'MISS'} (measured "
             f"{value:.2f}{'' if share else 'x'} at a {m.timestep_s * 1e3:g} ms step, "

@@ -15,6 +15,7 @@ from mantagrid.platform.base import (
     Platform,
     Scene,
     TrackedPose,
+    TrackedPoses,
 )
 
 __all__ = [
@@ -25,4 +26,5 @@ __all__ = [
     "Platform",
     "Scene",
     "TrackedPose",
+    "TrackedPoses",
 ]

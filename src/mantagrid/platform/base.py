@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any
@@ -146,6 +146,55 @@ class TrackedPose:
     @property
     def xy(self) -> tuple[float, float]:
         return (float(self.position[0]), float(self.position[1]))
+
+
+class TrackedPoses(Mapping[str, TrackedPose]):
+    """The poses of one frame, by object name, held as arrays: a :class:`TrackedPose` is
+    made when it is looked up (on 9x9 with 81 objects, making all of them every control
+    period cost more than a tenth of MuJoCo's time), and then kept. :attr:`positions` and
+    friends give the whole frame at once, in :attr:`names` order, for vectorised code."""
+
+    __slots__ = ("_index", "_made", "names", "positions", "quaternions", "stamps", "valid")
+
+    def __init__(
+        self,
+        names: tuple[str, ...],
+        index: Mapping[str, int],
+        positions: FloatArray,
+        quaternions: FloatArray,
+        valid: Sequence[bool],
+        stamps: Sequence[float],
+    ) -> None:
+        self.names = names
+        self._index = index
+        self.positions = positions
+        """(n, 3) positions, in :attr:`names` order (the poses' arrays are rows of it)."""
+        self.quaternions = quaternions
+        self.valid = tuple(valid)
+        self.stamps = tuple(stamps)
+        self._made: dict[str, TrackedPose] = {}
+
+    def __getitem__(self, name: str) -> TrackedPose:
+        pose = self._made.get(name)
+        if pose is None:
+            i = self._index[name]  # KeyError for an unknown name, as a dict
+            pose = TrackedPose(
+                name, self.positions[i], self.quaternions[i], self.valid[i], self.stamps[i]
+            )
+            self._made[name] = pose
+        return pose
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._index
+
+    def __repr__(self) -> str:
+        return f"TrackedPoses({dict(self.items())!r})"
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from pydantic import Field
 
 from mantagrid.configuration import ConfigModel
 from mantagrid.errors import PlatformError
-from mantagrid.platform.base import FloatArray, TrackedPose
+from mantagrid.platform.base import FloatArray, TrackedPoses
 
 
 class TrackerConfig(ConfigModel):
@@ -35,6 +35,7 @@ class SimulatedTracker:
     def __init__(self, config: TrackerConfig, names: Sequence[str], seed: int) -> None:
         self.config = config
         self.names = tuple(names)
+        self._index = {name: i for i, name in enumerate(self.names)}
         self.period_s = 1.0 / config.rate_hz
         self._rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x7AC4]))
         self._next_frame = 0
@@ -78,7 +79,7 @@ class SimulatedTracker:
 
     def capture(
         self, time_s: float, positions: Mapping[str, FloatArray], quats: Mapping[str, FloatArray]
-    ) -> dict[str, TrackedPose]:
+    ) -> TrackedPoses:
         """Take one frame of the given true poses (platform frame) at ``time_s``."""
         self.capture_arrays(
             time_s,
@@ -124,17 +125,17 @@ class SimulatedTracker:
         self._next_frame += 1
         self.frames_taken += 1
 
-    def latest(self) -> dict[str, TrackedPose]:
+    def latest(self) -> TrackedPoses:
         """The most recent frame (empty before the first capture)."""
         if not self.frames_taken:
-            return {}
+            return TrackedPoses((), {}, np.zeros((0, 3)), np.zeros((0, 4)), (), ())
         # one copy of each array, and a row of it per object: the poses own their data (the
         # next frame does not change them) without a copy per object
-        position = self._position.copy()
-        quaternion = self._quaternion.copy()
-        return {
-            name: TrackedPose(name, position[i], quaternion[i], valid, stamp)
-            for i, (name, valid, stamp) in enumerate(
-                zip(self.names, self._valid.tolist(), self._stamp.tolist(), strict=True)
-            )
-        }
+        return TrackedPoses(
+            self.names,
+            self._index,
+            self._position.copy(),
+            self._quaternion.copy(),
+            self._valid.tolist(),
+            self._stamp.tolist(),
+        )

@@ -97,8 +97,8 @@ def patch_values(
     cols = layout.cols
     gc = (x - layout.x_min) * (1.0 / pitch)
     gr = (layout.y_max - y) * (1.0 / pitch)
-    gc_in = np.clip(gc, 0.0, float(cols))
-    gr_in = np.clip(gr, 0.0, float(layout.rows))
+    gc_in = np.minimum(np.maximum(gc, 0.0), float(cols))  # np.clip, without its wrapper
+    gr_in = np.minimum(np.maximum(gr, 0.0), float(layout.rows))
     c = np.minimum(gc_in.astype(np.int_), cols - 1)
     r = np.minimum(gr_in.astype(np.int_), layout.rows - 1)
     u = gc_in - c
@@ -108,11 +108,10 @@ def patch_values(
     if block is not None:
         module = module + block * coeffs.shape[1]
         coeffs = coeffs.reshape(-1, *coeffs.shape[2:])
-    modules, channels = coeffs.shape[:2]
-    # (9, channels, n): coefficient a * 3 + b (of u^a v^b) of each point's module
-    by_term = np.ascontiguousarray(coeffs.reshape(modules, channels, 9).transpose(2, 1, 0))
-    term = by_term.reshape(9 * channels, modules)
-    near = np.take(term, module, axis=1).reshape(3, 3, channels, n)  # [a, b]: of u^a v^b
+    channels = coeffs.shape[1]
+    # [a, b, channel, point]: the coefficient of u^a v^b of each point's module (the rows of
+    # the points' modules gathered, then put in that order: no copy of the whole table)
+    near = np.ascontiguousarray(np.take(coeffs, module, axis=0).transpose(2, 3, 1, 0))
     # Horner's rule, in v first: D_a = C[a,0] + v (C[a,1] + v C[a,2]) and its slope in v,
     # then the value, its slope in u and in v from D_0 + u (D_1 + u D_2)
     d = near[:, 0] + v * (near[:, 1] + v * near[:, 2])  # (3, channels, n)

@@ -109,6 +109,11 @@ class SurfacePlatform(MujocoPlatform):
         return self._built
 
     @property
+    def tile_planner(self) -> TilePlanner | None:
+        """The planner of whole periods' tiles (None when they are placed every step)."""
+        return self._planner
+
+    @property
     def sheet(self) -> str:
         """The fabric sheet the surface stands for: ``draped`` when its boundaries hang as
         catenaries (``slack_ratio`` set), else ``taut``; the control tuning follows it."""
