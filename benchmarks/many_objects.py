@@ -16,7 +16,10 @@ simulated time of each way, the speed-up (one after another / parallel, simulate
 the wall times, and the parallel run's outcomes. Usage::
 
     python benchmarks/many_objects.py [--cases 16x16:64,8x8:16,6x6:8,4x4:4] [--seed 0]
-        [--backend surface|fabric]
+        [--backend surface|fabric] [--handover-blend S]
+
+``--handover-blend S`` runs both ways with the bumpless hand-over
+(``closed_loop.handover_blend_s``, off in the shipped tuning; ``docs/results/handover/``).
 """
 
 from __future__ import annotations
@@ -90,10 +93,14 @@ def main() -> None:
     parser.add_argument("--cases", default="16x16:64,8x8:16,6x6:8,4x4:4")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--backend", default="surface", choices=("surface", "fabric"))
+    parser.add_argument(
+        "--handover-blend", type=float, default=None, help="bumpless hand-over, seconds"
+    )
     args = parser.parse_args()
+    blend = "" if args.handover_blend is None else f", hand-over blend {args.handover_blend:g} s"
     print(
-        f"backend {args.backend}, seed {args.seed}; delivered = within {THRESHOLD_M} m at the "
-        "end; speed-up = one after another / parallel, in simulated time"
+        f"backend {args.backend}, seed {args.seed}{blend}; delivered = within {THRESHOLD_M} m "
+        "at the end; speed-up = one after another / parallel, in simulated time"
     )
     print(
         f"{'case':>9} {'delivered':>10} {'makespan':>9} {'parallel s':>11} {'serial s':>9} "
@@ -103,7 +110,12 @@ def main() -> None:
         layout = Layout.from_grid(case.grid)
         tasks = draw(case, args.seed)
         with create_platform(args.backend, layout) as platform:
-            config = tuned_reach_config(platform_sheet(platform), mode="closed-loop")
+            extra = (
+                {}
+                if args.handover_blend is None
+                else {"closed_loop": {"handover_blend_s": args.handover_blend}}
+            )
+            config = tuned_reach_config(platform_sheet(platform), mode="closed-loop", **extra)
             t0 = time.perf_counter()
             result = run_parallel(platform, tasks, config, seed=args.seed)
             wall_parallel = time.perf_counter() - t0

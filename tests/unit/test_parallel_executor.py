@@ -196,3 +196,35 @@ def test_parked_objects_are_in_the_run_report(tmp_path: Path) -> None:
     text = CliRunner().invoke(app, args)
     assert text.exit_code == 0, text.output
     assert any(line.startswith("rock") and "parked" in line for line in text.stdout.splitlines())
+
+
+def test_a_replan_gives_up_only_the_objects_whose_target_is_now_blocked() -> None:
+    """An object given up where another's target is blocks that target: at the replan the
+    other is given up too (``target_blocked``, naming it), and so is one whose target is
+    that object's module in turn; an object whose way is clear is still planned. (The
+    planner's refusal used to end every remaining object as ``plan_failed``.)"""
+    from mantagrid.platform.base import PlacedObject, Scene
+    from mantagrid.runtime.parallel import ParallelSupervisor, _unfinished
+
+    sphere = get_object("sphere")
+    tasks = [
+        # a sits in M8 bound for M2, b in M5 bound for M8, c in M4 bound for M5
+        ObjectTask(with_name(sphere, "a"), LAYOUT.module_center(8), LAYOUT.module_center(2)),
+        ObjectTask(with_name(sphere, "b"), LAYOUT.module_center(5), LAYOUT.module_center(8)),
+        ObjectTask(with_name(sphere, "c"), LAYOUT.module_center(4), LAYOUT.module_center(5)),
+        # d in M0 bound for M6: clear of all of them
+        ObjectTask(with_name(sphere, "d"), LAYOUT.module_center(0), LAYOUT.module_center(6)),
+    ]
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        observation = platform.reset(Scene(tuple(PlacedObject(t.obj, *t.start) for t in tasks)))
+        supervisor = ParallelSupervisor(platform, tasks, ReachConfig(), "same-module", 0, 3)
+        supervisor.start(observation, replan=False)  # the first plan: all four can go
+        # a is given up where it is (as a lost pass would leave it), then the replan
+        supervisor.results["a"] = _unfinished("a", tasks[0], observation, {}, "retries_exhausted")
+        programs = supervisor.start(observation, replan=True)
+    assert set(programs) == {"d"}
+    outcomes = {name: r.outcome for name, r in supervisor.results.items()}
+    assert outcomes == {"a": "retries_exhausted", "b": "target_blocked", "c": "target_blocked"}
+    blocked = {e.data["object"]: e.data["blocker"] for e in supervisor.events}
+    assert blocked == {"b": "a", "c": "b"}
+    assert supervisor.plans[-1].paths["d"][-1] == 6

@@ -25,7 +25,7 @@ holding the fit's figures, written to YAML for ``--backend surface --config FILE
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -422,14 +422,34 @@ def calibrate(
         params = _fit_objects_here(
             layout, objects, params, config, calibration, progress, fabric_config
         )
-    provenance = {
+    provenance = _provenance(grid, seed, command, fabric_config, configs, shape, held_out)
+    provenance["trajectories"] = [t.to_dict() for t in calibration.trajectories]
+    if carry is not None and carry_samples:
+        provenance["cloth_carry"] = cloth_motion_provenance(layout, carry, carry_samples)
+    calibration.params = SurfaceParams.model_validate(
+        {**params.model_dump(), "provenance": provenance}
+    )
+    return calibration
+
+
+def _provenance(
+    grid: str,
+    seed: int,
+    command: str | None,
+    fabric_config: FabricPlatformConfig,
+    configs: Sequence[tuple[str, Any]],
+    shape: ShapeFit,
+    held_out: Mapping[str, float],
+) -> dict[str, Any]:
+    """Where a calibration's parameters come from, and how well its shape fits."""
+    return {
         "made_by": f"mantagrid {mantagrid.__version__} "
         f"`{command or f'mantagrid surface calibrate --grid {grid}'}`",
         "reference": "the MuJoCo fabric backend (FabricPlatform) on the "
         + (
             "default FabricPlatformConfig"
             if fabric_config == FabricPlatformConfig()
-            else f"{sheet.kind} sheet of the config in fabric_config"
+            else f"{fabric_config.fabric.kind} sheet of the config in fabric_config"
         ),
         "fabric_config": fabric_config.model_dump(mode="json"),
         "grid": grid,
@@ -439,14 +459,7 @@ def calibrate(
         "shape_rmse_bilinear_only_m": round(shape.plane_rmse_m, 5),
         "shape_rmse_per_sample_m": {k: round(v, 5) for k, v in shape.per_sample_rmse_m.items()},
         "shape_rmse_held_out_m": {k: round(v, 5) for k, v in held_out.items()},
-        "trajectories": [t.to_dict() for t in calibration.trajectories],
     }
-    if carry is not None and carry_samples:
-        provenance["cloth_carry"] = cloth_motion_provenance(layout, carry, carry_samples)
-    calibration.params = SurfaceParams.model_validate(
-        {**params.model_dump(), "provenance": provenance}
-    )
-    return calibration
 
 
 def _report(fit: TrajectoryFit, progress: Progress) -> None:

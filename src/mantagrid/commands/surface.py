@@ -64,13 +64,16 @@ def calibrate(
     as_json: JsonOption = False,
 ) -> None:
     """Fit the surface backend to the fabric simulation and write its parameter file."""
+    from contextlib import nullcontext
+
     from mantagrid.calibration.surface import calibrate as run_calibration
     from mantagrid.calibration.surface_figure import calibration_figure
     from mantagrid.commands.common import check_executor
     from mantagrid.errors import ConfigError
+    from mantagrid.experiments.executors import open_executor
     from mantagrid.layout import Layout
-    from mantagrid.objects import resolve_object
     from mantagrid.outputs import check_output_file
+    from mantagrid.platform.fabric.config import load_config
     from mantagrid.surface.fit import ShapeSearch
     from mantagrid.surface.params import save_params
 
@@ -80,30 +83,13 @@ def calibrate(
     check_output_file(out, "--out")
     check_output_file(out.with_suffix(".png"), "--out (its figure)")
     layout = Layout.from_grid(grid)
-    names = [name.strip() for name in objects.split(",") if name.strip()]
-    if quick:
-        names = [n for n in names if n in ("sphere", "puck")] or names[:1]
-    for name in names:
-        resolve_object(name)  # a clear error before minutes of simulation
-    from mantagrid.platform.fabric.config import load_config
-
+    names = _fitted_objects(objects, quick)
     sheet_config = None if fabric_config is None else load_config(fabric_config)
-    search = (
-        ShapeSearch(
-            stretch_gain=(0.0, 40.0, 90.0),
-            cross_stretch=(0.0, 1.0),
-        )
-        if quick
-        else None
-    )
+    quick_search = ShapeSearch(stretch_gain=(0.0, 40.0, 90.0), cross_stretch=(0.0, 1.0))
 
     def progress(message: str) -> None:
         if not as_json:
             typer.echo(message, err=True)
-
-    from contextlib import nullcontext
-
-    from mantagrid.experiments.executors import open_executor
 
     as_trials = where.kind != "local" or jobs > 1
     with open_executor(where, jobs) if as_trials else nullcontext() as trials_on:
@@ -112,7 +98,7 @@ def calibrate(
             names,
             seed=seed,
             n_random=1 if quick else 3,
-            search=search,
+            search=quick_search if quick else None,
             progress=progress,
             executor=trials_on,
             work_dir=out.with_name(out.stem + "-fits") if as_trials else None,
@@ -123,6 +109,19 @@ def calibrate(
     path = save_params(result.params, out)
     figure = calibration_figure(result, layout, path.with_suffix(".png"))
     _print_calibration(result, path, figure, as_json)
+
+
+def _fitted_objects(objects: str, quick: bool) -> list[str]:
+    """The objects of ``--objects`` whose paths are fitted (``--quick``: the sphere and the
+    puck), each checked to exist: a clear error before minutes of simulation."""
+    from mantagrid.objects import resolve_object
+
+    names = [name.strip() for name in objects.split(",") if name.strip()]
+    if quick:
+        names = [n for n in names if n in ("sphere", "puck")] or names[:1]
+    for name in names:
+        resolve_object(name)
+    return names
 
 
 def _calibrate_command(

@@ -322,11 +322,43 @@ class ParallelSupervisor:
                 out.append(PlanTask(task.name, module, self.layout.module_of(*task.target)))
         return out
 
+    def _give_up_blocked(
+        self, observation: Observation, plan_tasks: list[PlanTask]
+    ) -> list[PlanTask]:
+        """At a replan, an object whose target module now holds an object at rest (one that
+        finished there, was given up there or is parked) has no plan: it is given up with
+        the outcome ``target_blocked`` (an event names the other object) and stays where it
+        is, an obstacle, while the others are replanned. Repeated until none is left, since
+        the module of an object given up may be another's target. (Before, the planner's
+        refusal ended every remaining object as ``plan_failed``.)"""
+        tasks = list(plan_tasks)
+        while True:
+            resting = {t.start: t.name for t in tasks if t.parked}
+            blocked = [(i, t) for i, t in enumerate(tasks) if not t.parked and t.target in resting]
+            if not blocked:
+                return tasks
+            for i, t in blocked:
+                blocker = resting[t.target]
+                self.results[t.name] = _unfinished(
+                    t.name, self.by_name[t.name], observation, self.carried, "target_blocked"
+                )
+                self.events.append(
+                    Event(
+                        observation.time_s,
+                        "target_blocked",
+                        f"{t.name}: its target M{t.target} holds {blocker}; given up",
+                        {"object": t.name, "module": t.target, "blocker": blocker},
+                    )
+                )
+                tasks[i] = PlanTask.parked_at(t.name, t.start)
+
     def start(self, observation: Observation, *, replan: bool) -> dict[str, FollowerProgram]:
         """Plan from where every object is; a follower program per moving object."""
         modules = {t.name: self._module(observation, t.name) for t in self.tasks}
         skip = self._drop_colocated(observation, modules) if replan else set()
         plan_tasks = self._plan_tasks(modules, skip)
+        if replan:
+            plan_tasks = self._give_up_blocked(observation, plan_tasks)
         the_plan = plan(self.layout, plan_tasks, self.policy, dead=self.platform.dead_actuators)
         self.plans.append(the_plan)
         self.clock = StepClock()

@@ -31,6 +31,7 @@ Outcome = Literal[
     "actuator_dead",
     "plan_failed",
     "displaced",
+    "target_blocked",
     "parked",
 ]
 

@@ -415,6 +415,59 @@ def run_soak(config: SoakConfig) -> dict[str, Any]:
     return figures
 
 
+@dataclass
+class _Watch:
+    """One worker as its supervisor sees it: the task it runs, when it counts as hung, and
+    the SIGTERM a planned fault sends it."""
+
+    config: SoakConfig
+    plans: Mapping[int, TaskPlan]
+    deadline: float
+    current: tuple[int, int] | None = None
+    term_at: float | None = None
+    termed: dict[str, Any] | None = None
+
+    def signal_due(self, worker: subprocess.Popen[bytes], now: float) -> None:
+        """Send the planned SIGTERM once its time has come."""
+        if self.term_at is not None and now >= self.term_at and self.termed is not None:
+            worker.send_signal(signal.SIGTERM)
+            self.termed["sent"] = True
+            self.term_at = None
+            self.deadline = now + SIGTERM_GRACE_S
+
+    def wait_s(self, now: float) -> float:
+        end = self.deadline if self.term_at is None else min(self.deadline, self.term_at)
+        return end - now
+
+    def hang(self) -> dict[str, Any]:
+        return {
+            "task": self.current[0] if self.current else None,
+            "during": "task" if self.current else "start",
+            "sigterm": self.termed is not None,
+        }
+
+    def heard(self, message: dict[str, Any], now: float) -> bool:
+        """Follow one progress message; whether it reports a finished task."""
+        event = message.get("event")
+        if event == "ready":
+            self.deadline = now + STARTUP_S
+        elif event == "start":
+            self.current = (int(message["task"]), int(message["attempt"]))
+            plan = self.plans[self.current[0]]
+            self.deadline = now + plan.timeout_s + self.config.watchdog_slack_s
+            fault = plan.fault
+            if fault is not None and fault.kind == "sigterm" and self.current[1] == 0:
+                self.term_at = now + fault.delay_s
+                self.termed = {"task": self.current[0], "sent": False}
+        elif event == "done":
+            if self.termed is not None and not self.termed["sent"]:
+                self.term_at, self.termed = None, None  # the task ended before its signal
+            self.current = None
+            self.deadline = now + STARTUP_S
+            return True
+        return False
+
+
 def _supervise_one(
     config: SoakConfig,
     plans: Mapping[int, TaskPlan],
@@ -430,40 +483,15 @@ def _supervise_one(
     assert worker.stdout is not None
     selector = selectors.DefaultSelector()
     selector.register(worker.stdout, selectors.EVENT_READ)
-    deadline = time.monotonic() + STARTUP_S
-    current: tuple[int, int] | None = None
-    term_at: float | None = None
-    termed: dict[str, Any] | None = None
+    watch = _Watch(config, plans, time.monotonic() + STARTUP_S)
     buffer = b""
     eof = False
     try:
         while not eof:
-            now = time.monotonic()
-            if term_at is not None and now >= term_at and termed is not None:
-                worker.send_signal(signal.SIGTERM)
-                termed["sent"] = True
-                term_at = None
-                deadline = now + SIGTERM_GRACE_S
-            wait = deadline - now if term_at is None else min(deadline, term_at) - now
+            watch.signal_due(worker, time.monotonic())
+            wait = watch.wait_s(time.monotonic())
             if wait <= 0:
-                hang = {
-                    "task": current[0] if current else None,
-                    "during": "task" if current else "start",
-                    "sigterm": termed is not None,
-                }
-                lives.hangs.append(hang)
-                say(f"HANG: {hang}; killing the worker")
-                worker.kill()
-                if current is not None:
-                    _append_line(
-                        out / LEDGER_FILE,
-                        {
-                            "task": current[0],
-                            "attempt": current[1],
-                            "finished": True,
-                            "outcome": "hang",
-                        },
-                    )
+                _kill_hung(worker, watch, lives, out, say)
                 break
             if not selector.select(wait):
                 continue
@@ -477,26 +505,10 @@ def _supervise_one(
                 except json.JSONDecodeError:
                     say(f"worker: {line.decode(errors='replace')}")  # not a progress line
                     continue
-                event = message.get("event")
-                now = time.monotonic()
-                if event == "ready":
-                    lives.samples.append({"at": "ready", **message})
-                    deadline = now + STARTUP_S
-                elif event == "start":
-                    current = (int(message["task"]), int(message["attempt"]))
-                    plan = plans[current[0]]
-                    deadline = now + plan.timeout_s + config.watchdog_slack_s
-                    fault = plan.fault
-                    if fault is not None and fault.kind == "sigterm" and current[1] == 0:
-                        term_at = now + fault.delay_s
-                        termed = {"task": current[0], "sent": False}
-                elif event == "done":
-                    if termed is not None and not termed["sent"]:
-                        term_at, termed = None, None  # the task ended before its signal
-                    lives.samples.append({"at": "done", **message})
+                if message.get("event") in ("ready", "done"):
+                    lives.samples.append({"at": message["event"], **message})
+                if watch.heard(message, time.monotonic()):
                     _progress(message, plans, lives, started, config, say)
-                    current = None
-                    deadline = now + STARTUP_S
     finally:
         selector.close()
         worker.stdout.close()
@@ -505,6 +517,7 @@ def _supervise_one(
         except subprocess.TimeoutExpired:
             worker.kill()
             rc = worker.wait()
+    termed = watch.termed
     if termed is not None and termed["sent"]:
         termed["exit_status"] = rc
         lives.sigterms.append(termed)
@@ -512,6 +525,26 @@ def _supervise_one(
     elif rc != 0:
         say(f"worker exited {rc}; restarting")
     return rc
+
+
+def _kill_hung(
+    worker: subprocess.Popen[bytes],
+    watch: _Watch,
+    lives: _Lives,
+    out: Path,
+    say: Callable[[str], None],
+) -> None:
+    """A worker past its deadline: recorded, killed, its task's attempt ledgered as hung."""
+    hang = watch.hang()
+    lives.hangs.append(hang)
+    say(f"HANG: {hang}; killing the worker")
+    worker.kill()
+    if watch.current is not None:
+        task, attempt = watch.current
+        _append_line(
+            out / LEDGER_FILE,
+            {"task": task, "attempt": attempt, "finished": True, "outcome": "hang"},
+        )
 
 
 def _progress(

@@ -99,6 +99,51 @@ def summarise(
 ) -> dict[str, Any]:
     """The soak's figures (what ``soak.json`` holds)."""
     final = {r["task"]: r for r in ledger if r.get("finished")}
+    faults, unexpected = _tally_faults(plans, final, ledger, checks, lives)
+    outcomes = Counter(r["outcome"] for r in final.values())
+    samples = [s for s in ledger if "rss_kb" in s]
+    ready = [s for s in lives.samples if s["at"] == "ready"]
+    # start: the first worker with its rig up, before any task; end: after the last task
+    first = ready[0] if ready else samples[0] if samples else {}
+    last = samples[-1] if samples else {}
+    finished = len(final)
+    return {
+        "config": {"tasks": config.tasks, "seed": config.seed, "fault_rate": config.fault_rate},
+        "tasks_planned": len(plans),
+        "tasks_finished": finished,
+        "attempts": len(ledger),
+        "outcomes": dict(sorted(outcomes.items())),
+        "faults": faults,
+        "unexpected_outcomes": unexpected,
+        "run_folders": len(checks),
+        "run_folders_complete": sum(c.complete for c in checks),
+        "incomplete_folders": [
+            {"path": c.path, "problems": c.problems} for c in checks if not c.complete
+        ],
+        "control_periods": sum(c.periods or 0 for c in checks),
+        "rows": sum(c.rows for c in checks),
+        "rows_lost": sum(c.rows_lost for c in checks),
+        "hangs": len(lives.hangs),
+        "hang_details": lives.hangs,
+        "worker_starts": lives.restarts,
+        "worker_exits": lives.exits,
+        "memory_kb": _resource(first, last, samples, "rss_kb"),
+        "fds": _resource(first, last, samples, "fds"),
+        "per_worker": _per_worker(samples),
+        "wall_s": round(wall_s, 1),
+        "tasks_per_min": round(finished / (wall_s / 60.0), 2) if wall_s > 0 else None,
+    }
+
+
+def _tally_faults(
+    plans: Sequence[TaskPlan],
+    final: Mapping[int, Mapping[str, Any]],
+    ledger: Sequence[Mapping[str, Any]],
+    checks: Sequence[FolderCheck],
+    lives: _Lives,
+) -> tuple[dict[str, dict[str, int]], list[dict[str, Any]]]:
+    """Per fault kind: planned, injected, with the documented outcome and events, survived;
+    and the tasks whose outcome was not one their plan allows."""
     by_dir = {c.path: c for c in checks}
     faults: dict[str, dict[str, int]] = {
         k: {
@@ -138,48 +183,22 @@ def summarise(
             unexpected.append(
                 {"task": plan.index, "fault": plan.fault.kind, "outcome": record["outcome"]}
             )
-    outcomes = Counter(r["outcome"] for r in final.values())
-    samples = [s for s in ledger if "rss_kb" in s]
-    ready = [s for s in lives.samples if s["at"] == "ready"]
-    # start: the first worker with its rig up, before any task; end: after the last task
-    first = ready[0] if ready else samples[0] if samples else {}
-    last = samples[-1] if samples else {}
-    finished = len(final)
+    return faults, unexpected
+
+
+def _resource(
+    first: Mapping[str, Any],
+    last: Mapping[str, Any],
+    samples: Sequence[Mapping[str, Any]],
+    key: str,
+) -> dict[str, Any]:
+    """A worker resource (``rss_kb``, ``fds``) at the start, the end, after the first task,
+    and its largest value."""
     return {
-        "config": {"tasks": config.tasks, "seed": config.seed, "fault_rate": config.fault_rate},
-        "tasks_planned": len(plans),
-        "tasks_finished": finished,
-        "attempts": len(ledger),
-        "outcomes": dict(sorted(outcomes.items())),
-        "faults": faults,
-        "unexpected_outcomes": unexpected,
-        "run_folders": len(checks),
-        "run_folders_complete": sum(c.complete for c in checks),
-        "incomplete_folders": [
-            {"path": c.path, "problems": c.problems} for c in checks if not c.complete
-        ],
-        "control_periods": sum(c.periods or 0 for c in checks),
-        "rows": sum(c.rows for c in checks),
-        "rows_lost": sum(c.rows_lost for c in checks),
-        "hangs": len(lives.hangs),
-        "hang_details": lives.hangs,
-        "worker_starts": lives.restarts,
-        "worker_exits": lives.exits,
-        "memory_kb": {
-            "start": first.get("rss_kb"),
-            "end": last.get("rss_kb"),
-            "after_first_task": samples[0]["rss_kb"] if samples else None,
-            "max": max((s["rss_kb"] for s in samples), default=None),
-        },
-        "fds": {
-            "start": first.get("fds"),
-            "end": last.get("fds"),
-            "after_first_task": samples[0]["fds"] if samples else None,
-            "max": max((s["fds"] for s in samples), default=None),
-        },
-        "per_worker": _per_worker(samples),
-        "wall_s": round(wall_s, 1),
-        "tasks_per_min": round(finished / (wall_s / 60.0), 2) if wall_s > 0 else None,
+        "start": first.get(key),
+        "end": last.get(key),
+        "after_first_task": samples[0][key] if samples else None,
+        "max": max((s[key] for s in samples), default=None),
     }
 
 
