@@ -17,10 +17,16 @@ of the issue, PASS or MISS with the measured figure (printed, not asserted).
 For the surface it also runs, from the same start,
 
 - the **replay**: the loop's own tiles, recorded step by step in an untimed run, stepped
-  again by ``mujoco.rollout`` (MuJoCo's C loop, no Python per step). It ends in the loop's
-  state to the bit (printed: ``replay diff``), so it is the physics of exactly the loop's
-  motion, and ``loop / replay`` is the share of the loop's wall time that is MuJoCo's
-  (1.0: no overhead). The targets use it.
+  again by ``mujoco.rollout`` (MuJoCo's C loop, no Python per step). Without the cloth's
+  sideways motion it ends in the loop's state to the bit (printed: ``replay diff``), so it
+  is the physics of exactly the loop's motion, and ``loop / replay`` is the share of the
+  loop's wall time that is MuJoCo's (1.0: no overhead). The targets use it. With the
+  cloth's motion (the draped sheet's default surface since 0.7) the loop also shifts the
+  objects' velocities into the cloth's frame around every step, which rollout cannot:
+  the replay steps the same tiles without those shifts, so its state drifts from the
+  loop's (the diff is printed) while its contacts, and so its cost, stay the same.
+  ``--surface-params FILE`` measures other parameters (for instance the draped sheet's
+  without the cloth's motion, ``src/mantagrid/data/surface-draped-2x2.yaml``).
 - a **bare** ``mj_step`` loop with the tiles frozen where the reset left them: a scene at
   rest, whose contacts cost MuJoCo less per step than the moving scene's (``loop / bare``,
   the figure of 0.6 and before, mixes the loop's overhead with that difference);
@@ -35,6 +41,7 @@ caches and the CPU clock). Usage::
 
     python benchmarks/surface_speed.py [--seconds 4] [--fabric-seconds 2] [--repeats 3]
         [--fabric-repeats 1] [--scenes 2x2,3x3-2obj,9x9-81] [--skip-fabric]
+        [--surface-params FILE]
 """
 
 from __future__ import annotations
@@ -59,6 +66,7 @@ from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
 from mantagrid.platform.fabric import FabricPlatform
 from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 from mantagrid.platform.surface.tiles import TilePlan
+from mantagrid.surface.params import SurfaceParams, load_params
 
 FloatArray = NDArray[np.float64]
 
@@ -152,11 +160,15 @@ def wave_commands(layout: Layout, periods: int) -> list[FloatArray]:
 
 
 def make_platform(
-    backend: str, layout: Layout, tile_update: str = "period"
+    backend: str,
+    layout: Layout,
+    tile_update: str = "period",
+    surface_params: SurfaceParams | None = None,
 ) -> tuple[Platform, float]:
-    """The platform of ``backend`` and its physics step (s)."""
+    """The platform of ``backend`` and its physics step (s); the surface with
+    ``surface_params`` (default: its default parameters)."""
     if backend == SURFACE:
-        surface = SurfacePlatform(layout, SurfaceConfig(tile_update=tile_update))
+        surface = SurfacePlatform(layout, SurfaceConfig(tile_update=tile_update), surface_params)
         return surface, surface.config.timestep_s
     fabric = FabricPlatform(layout)
     return fabric, fabric.config.timestep_s
@@ -206,8 +218,6 @@ def record_tiles(
 
     def recording_plan(*args: object, **kwargs: object) -> TilePlan:
         tiles = plan(*args, **kwargs)  # type: ignore[arg-type]
-        if tiles.cloth is not None:
-            raise SystemExit("the replay cannot step the cloth's carry (cloth_carry_gain > 0)")
         steps = tiles.positions.shape[0]
         rows.append(
             np.concatenate(
@@ -247,10 +257,11 @@ class Runner:
         scene: Scene,
         seconds: float,
         tile_update: str = "period",
+        surface_params: SurfaceParams | None = None,
     ) -> None:
         self.backend = backend
         self.scene = scene
-        self.platform, self.timestep_s = make_platform(backend, layout, tile_update)
+        self.platform, self.timestep_s = make_platform(backend, layout, tile_update, surface_params)
         periods = int(round(seconds / self.platform.control_period_s))
         self.simulated_s = periods * self.platform.control_period_s
         self.commands = wave_commands(layout, periods)
@@ -324,8 +335,9 @@ def bench(case: Case, args: argparse.Namespace) -> list[Measurement]:
     fabric on ``case``, runs interleaved."""
     layout = Layout.from_grid(case.grid)
     scene = case.build(layout)
-    surface = Runner(SURFACE, layout, scene, args.seconds)
-    step = Runner(SURFACE, layout, scene, args.seconds, tile_update="step")
+    params = None if args.surface_params is None else load_params(args.surface_params)
+    surface = Runner(SURFACE, layout, scene, args.seconds, surface_params=params)
+    step = Runner(SURFACE, layout, scene, args.seconds, tile_update="step", surface_params=params)
     fabric = None if args.skip_fabric else Runner(FABRIC, layout, scene, args.fabric_seconds)
     surface.run(keep=False)  # warm-up: caches, CPU clock
     step.run(keep=False)
@@ -398,6 +410,9 @@ def parse_args() -> argparse.Namespace:
     parser.add_argument("--fabric-repeats", type=int, default=1, help="fabric runs, best kept")
     parser.add_argument("--scenes", default=",".join(CASES), help="comma list of scenes")
     parser.add_argument("--skip-fabric", action="store_true", help="surface only")
+    parser.add_argument(
+        "--surface-params", default=None, help="surface parameter file (default: the default)"
+    )
     args = parser.parse_args()
     unknown = [s for s in _scene_names(args.scenes) if s not in CASES]
     if unknown:
@@ -421,7 +436,8 @@ def main() -> None:
     print(
         f"mujoco {mujoco.__version__}, OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}; "
         f"surface {args.seconds:g} s simulated x best of {args.repeats} after a warm-up, "
-        f"{fabric_text}; RTF of the apply loop (reset not timed); "
+        f"{fabric_text}; surface parameters {args.surface_params or 'the default'}; "
+        "RTF of the apply loop (reset not timed); "
         f"off = objects reported {OFF_PLATFORM}"
     )
     print(HEADER)

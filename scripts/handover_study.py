@@ -10,7 +10,8 @@ Two remedies, each a variant here:
 - ``blend=S``: a bumpless hand-over (``closed_loop.handover_blend_s``): over S seconds the
   pass's last heights blend into the brake's.
 
-For each variant (``none`` is the code as it is) it runs
+For each variant (``none``: neither remedy, the actuators unlimited, as both backends were
+until 0.6; since 0.7 the surface backend's default is ``speed=0.15``) it runs
 
 - **multi-object**: the multi-object experiment's cases (the paper's two with four seeds),
   objects delivered within 0.03 m, and the failures' outcomes;
@@ -22,7 +23,8 @@ For each variant (``none`` is the code as it is) it runs
   validation row ends in (``docs/results/surface-validation-fitted/rows``, made with the
   code as it is).
 
-on ``--backend surface`` (the draped sheet's surface, the default) or ``--backend fabric``
+on ``--backend surface`` (the draped sheet's default surface, since 0.7 with the cloth's
+sideways motion) or ``--backend fabric``
 (``--fabric-config``, default the fitted draped sheet), and writes ``--out``/summary.md.
 Usage::
 
@@ -70,7 +72,7 @@ def parse_variant(text: str) -> tuple[str, float | None, float]:
     """(label, speed limit or None, blend seconds) of ``none``, ``speed=V`` or ``blend=S``."""
     kind, _, value = text.partition("=")
     if kind == "none":
-        return "as it is", None, 0.0
+        return "neither (unlimited)", None, 0.0
     if kind == "speed":
         return f"speed {1000 * float(value):.0f} mm/s", float(value), 0.0
     if kind == "blend":

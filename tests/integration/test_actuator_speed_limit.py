@@ -50,7 +50,9 @@ def test_the_surface_actuators_move_no_faster_than_the_limit(update: str) -> Non
     assert speeds.max() <= FIRMWARE_SPEED_M_S * (1 + 1e-9)
     assert speeds.max() > 0.9 * FIRMWARE_SPEED_M_S  # it does move at the limit
     np.testing.assert_allclose(limited.actuator_heights(), 0.0, atol=1e-4)
-    unlimited = SurfacePlatform(LAYOUT, SurfaceConfig(tile_update=update))
+    unlimited = SurfacePlatform(
+        LAYOUT, SurfaceConfig(tile_update=update, actuator_max_speed_m_s=None)
+    )
     unlimited.reset(Scene(()))
     assert _speeds(unlimited, [PASS] * 3)[0] > 1.0  # the lag alone: 0.16 m in a period
 
@@ -89,9 +91,11 @@ def _highest_hop(config: SurfaceConfig) -> float:
 
 @pytest.mark.parametrize("update", ["period", "step"])
 def test_levelling_at_the_firmwares_speed_does_not_throw_a_resting_sphere(update: str) -> None:
-    assert _highest_hop(SurfaceConfig(tile_update=update)) > 0.05
+    unlimited = SurfaceConfig(tile_update=update, actuator_max_speed_m_s=None)
+    assert _highest_hop(unlimited) > 0.05
     limited = SurfaceConfig(tile_update=update, actuator_max_speed_m_s=FIRMWARE_SPEED_M_S)
     assert _highest_hop(limited) < 0.003
+    assert SurfaceConfig(tile_update=update) == limited  # the default since 0.7
 
 
 def test_the_fabric_actuators_move_no_faster_than_the_limit() -> None:

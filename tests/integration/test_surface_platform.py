@@ -4,6 +4,8 @@ actuator coupling, the registry and CLI options, a reach task, and a large scene
 
 from __future__ import annotations
 
+from importlib import resources
+
 import numpy as np
 import pytest
 
@@ -17,14 +19,18 @@ from mantagrid.platform.checks import check_platform, check_platform_factory
 from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 from mantagrid.platform.tracking import TrackerConfig
-from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+from mantagrid.runtime.reach import ReachTask, run_reach
+from mantagrid.runtime.tuning import tuned_reach_config
 from mantagrid.surface import SurfaceParams, default_params, save_params
-from mantagrid.surface.params import sheet_params
+from mantagrid.surface.params import load_params, sheet_params
 
 pytestmark = pytest.mark.sim
 
 LAYOUT = Layout(2, 2)
 TAUT = sheet_params("taut")
+WITHOUT_CLOTH_MOTION = load_params(
+    str(resources.files("mantagrid").joinpath("data/surface-draped-2x2.yaml"))
+)
 """The taut sheet's surface (the default is the draped sheet's): where a test needs objects
 that slide freely down a tilt or past the edge, as on the taut fabric."""
 FLAT = TAUT.model_copy(
@@ -97,7 +103,7 @@ def test_a_tilt_sends_the_object_downhill(name: str, sheet: str, axis: int, sign
     start = platform.true_positions()[name].copy()
     xy = np.asarray(LAYOUT.actuator_positions)
     tilt = -sign * 0.35 * xy[:, axis]  # downhill towards sign * axis (20 degrees)
-    for _ in range(8):
+    for _ in range(14):  # the actuators reach the tilt at 0.15 m/s in 1.2 s
         platform.apply(tilt)
     moved = platform.true_positions()[name] - start
     assert sign * moved[axis] > 0.05
@@ -105,7 +111,9 @@ def test_a_tilt_sends_the_object_downhill(name: str, sheet: str, axis: int, sign
 
 
 def test_raising_a_shared_actuator_disturbs_the_neighbour_but_not_the_opposite_module() -> None:
-    platform = SurfacePlatform(LAYOUT)
+    # the height field alone: the draped sheet's surface without the cloth's sideways
+    # motion (with it, the cloth that a rising actuator draws in moves a little everywhere)
+    platform = SurfacePlatform(LAYOUT, params=WITHOUT_CLOTH_MOTION)
     platform.reset(
         Scene(
             (
@@ -137,13 +145,18 @@ def test_an_object_that_crosses_the_outer_edge_falls_off() -> None:
 
 
 def test_actuators_follow_their_commands_with_the_fabric_backends_lag() -> None:
-    platform = SurfacePlatform(LAYOUT)
+    platform = SurfacePlatform(LAYOUT, SurfaceConfig(actuator_max_speed_m_s=None))
     platform.reset(Scene())
     commands = np.full(9, 0.1)
     obs = platform.apply(commands)
     expected = 0.1 * (1.0 - np.exp(-0.1 / 0.05))
     np.testing.assert_allclose(obs.actuator_heights, expected, rtol=1e-6)
     np.testing.assert_allclose(obs.applied_commands, commands)
+    # by default the lag follows a reference that slews at the firmware's 0.15 m/s
+    limited = SurfacePlatform(LAYOUT)
+    limited.reset(Scene())
+    heights = limited.apply(commands).actuator_heights
+    assert np.all(heights < 0.015) and np.all(heights > 0.5 * 0.015)
 
 
 def test_registry_offers_fabric_and_surface_and_reads_a_parameter_file(tmp_path) -> None:
@@ -176,7 +189,8 @@ def test_a_reach_task_succeeds_on_the_surface_backend() -> None:
     start = LAYOUT.module_center(0)
     target = (0.3, -0.2)
     task = ReachTask(get_object("sphere"), start, target)
-    result = run_reach(platform, task, ReachConfig(mode="closed-loop"), seed=0)
+    config = tuned_reach_config(platform.sheet, mode="closed-loop")  # the draped tuning
+    result = run_reach(platform, task, config, seed=0)
     assert result.outcome == "reached"
     assert result.final_error_m < 0.03
 
@@ -282,3 +296,29 @@ def test_the_cloths_motion_is_fitted_on_a_draped_sheet_only() -> None:
 
     with pytest.raises(ConfigError, match="draped sheet only"):
         calibrate(fabric_config=FabricPlatformConfig.taut(), fit_cloth_carry=True)
+
+
+def test_the_registry_sets_the_surfaces_actuator_speed_limit() -> None:
+    with create_platform("surface", LAYOUT) as platform:
+        assert isinstance(platform, SurfacePlatform)
+        assert platform.config.actuator_max_speed_m_s == 0.15  # the firmware's, by default
+    options = {"fabric": "taut", "actuator_max_speed_m_s": None}
+    with create_platform("surface", LAYOUT, options) as platform:
+        assert isinstance(platform, SurfacePlatform)
+        assert platform.config.actuator_max_speed_m_s is None and platform.sheet == "taut"
+    with pytest.raises(ConfigError, match="actuator_max_speed_m_s"):
+        create_platform("surface", LAYOUT, {"actuator_max_speed_m_s": -1.0})
+
+
+def test_the_learning_environments_surface_keeps_the_lag_alone() -> None:
+    """Their trained policies and baselines were made with unlimited actuators."""
+    from mantagrid.rl.platforms import build_platform
+
+    for options in (None, {"fabric": "taut"}):
+        platform = build_platform("surface", LAYOUT, None, options)
+        assert isinstance(platform, SurfacePlatform)
+        assert platform.config.actuator_max_speed_m_s is None and platform.sheet == "taut"
+        platform.close()
+    noisy = build_platform("surface", LAYOUT, TrackerConfig(noise_std_m=0.001))
+    assert isinstance(noisy, SurfacePlatform) and noisy.config.actuator_max_speed_m_s is None
+    noisy.close()

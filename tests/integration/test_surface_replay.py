@@ -1,5 +1,6 @@
 """The speed benchmark's reference: the surface loop's own tiles, stepped again by
-``mujoco.rollout`` from the loop's start, end in the loop's state to the bit. So the tiles
+``mujoco.rollout`` from the loop's start, end in the loop's state to the bit (on a surface
+without the cloth's sideways motion). So the tiles
 are all that the loop gives MuJoCo, and the replay's wall time is the physics of exactly
 the loop's motion (``benchmarks/surface_speed.py``'s ``loop / replay``)."""
 
@@ -7,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+from importlib import resources
 from pathlib import Path
 from types import ModuleType
 
@@ -19,6 +21,7 @@ import mujoco
 from mujoco import rollout
 
 from mantagrid.layout import Layout
+from mantagrid.surface.params import load_params
 
 pytestmark = pytest.mark.sim
 
@@ -38,7 +41,11 @@ def test_the_recorded_tiles_replayed_by_rollout_end_in_the_loops_state() -> None
     bench = _benchmark()
     layout = Layout.from_grid("3x3")
     scene = bench.CASES["3x3-2obj"].build(layout)
-    platform, _ = bench.make_platform(bench.SURFACE, layout)
+    # the draped sheet's surface without the cloth's motion (with it, the loop also shifts
+    # the objects' velocities between steps, which a rollout cannot)
+    without_motion = resources.files("mantagrid").joinpath("data/surface-draped-2x2.yaml")
+    params = load_params(str(without_motion))
+    platform, _ = bench.make_platform(bench.SURFACE, layout, surface_params=params)
     commands = [3.0 * c for c in bench.wave_commands(layout, 12)]  # 0.15 m: objects move
     recording = bench.record_tiles(platform, scene, commands)
     model = platform.model

@@ -35,7 +35,9 @@ def test_period_and_step_tiles_send_an_object_down_the_same_tilt(name: str) -> N
     # against a velocity projection), so that only the tiles' placement differs
     ends = []
     for update in ("period", "step"):
-        config = SurfaceConfig(tile_update=update, carry_on_rising_surface=False)
+        config = SurfaceConfig(
+            tile_update=update, carry_on_rising_surface=False, actuator_max_speed_m_s=None
+        )
         platform = SurfacePlatform(LAYOUT, config, sheet_params("taut"))  # objects slide far
         cx, cy = LAYOUT.module_center(1)
         platform.reset(Scene((PlacedObject(get_object(name), cx + 0.1, cy),)))
@@ -74,9 +76,13 @@ def _gap_change(config: SurfaceConfig, name: str, speed: float) -> float:
 def test_an_object_rides_a_steadily_rising_surface_at_its_resting_gap(
     name: str, speed: float
 ) -> None:
-    assert abs(_gap_change(SurfaceConfig(), name, speed)) < 0.001
+    # the rise at a steady speed, as the lag alone gives it (0.3 m/s is past the default
+    # speed limit of the actuators)
+    unlimited = SurfaceConfig(actuator_max_speed_m_s=None)
+    assert abs(_gap_change(unlimited, name, speed)) < 0.001
     # without the tile's lead the soft contact lets the object sink into the surface
-    assert _gap_change(SurfaceConfig(rise_lead_steps=0.0), name, speed) < -0.002
+    lagging = unlimited.model_copy(update={"rise_lead_steps": 0.0})
+    assert _gap_change(lagging, name, speed) < -0.002
 
 
 @pytest.mark.parametrize(

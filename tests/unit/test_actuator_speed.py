@@ -60,10 +60,13 @@ def test_a_bad_limit_is_refused(bad: float) -> None:
 
 def test_no_limit_leaves_the_configs_dumps_as_they_were() -> None:
     # the dumps key and define stored experiment rows: a config that does not set the
-    # limit must dump exactly as before the limit existed
+    # limit must dump exactly as before the limit existed (the fabric's default; the
+    # surface's default is the firmware's limit since 0.7)
     assert "max_speed_m_s" not in FabricPlatformConfig().to_dict()["actuator"]
-    assert "actuator_max_speed_m_s" not in SurfaceConfig().to_dict()
-    assert "actuator_max_speed_m_s" not in SurfaceConfig().model_dump_json()
+    unlimited = SurfaceConfig(actuator_max_speed_m_s=None)
+    assert "actuator_max_speed_m_s" not in unlimited.to_dict()
+    assert "actuator_max_speed_m_s" not in unlimited.model_dump_json()
+    assert SurfaceConfig().actuator_max_speed_m_s == 0.15
     limited = FabricPlatformConfig(actuator=ActuatorConfig(max_speed_m_s=0.15))
     assert limited.to_dict()["actuator"]["max_speed_m_s"] == 0.15
     assert FabricPlatformConfig(**limited.to_dict()) == limited

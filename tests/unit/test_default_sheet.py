@@ -40,18 +40,20 @@ def test_the_surface_backend_defaults_to_the_fabric_defaults_sheet() -> None:
     assert default_params() == sheet_params(DEFAULT_SHEET)
 
 
-def test_the_shipped_surface_with_the_cloths_motion_is_the_draped_sheets() -> None:
-    """data/surface-draped-carry-2x2.yaml: the draped sheet's geometry with the fitted cloth
-    motion, made by the command its provenance names; the default surface has none."""
+def test_the_default_draped_surface_has_the_cloths_motion() -> None:
+    """The draped sheet's default surface (data/surface-draped-carry-2x2.yaml, since 0.7)
+    has the fitted cloth motion, made by the command its provenance names; the one without
+    it (data/surface-draped-2x2.yaml, the default until 0.6) is shipped beside it."""
     from importlib import resources
 
-    from mantagrid.surface.params import default_params, load_params
+    from mantagrid.surface.params import SHEET_PARAMS_PATHS, default_params, load_params
 
-    path = resources.files("mantagrid").joinpath("data/surface-draped-carry-2x2.yaml")
-    carry = load_params(str(path))
-    draped = default_params()
-    assert carry.slack_ratio == draped.slack_ratio == 1.3
-    assert carry.cloth_carry_gain > 0.0 and draped.cloth_carry_gain == 0.0
+    assert SHEET_PARAMS_PATHS["draped"] == "data/surface-draped-carry-2x2.yaml"
+    carry = default_params()
+    path = resources.files("mantagrid").joinpath("data/surface-draped-2x2.yaml")
+    without = load_params(str(path))
+    assert carry.slack_ratio == without.slack_ratio == 1.3
+    assert carry.cloth_carry_gain > 0.0 and without.cloth_carry_gain == 0.0
     assert "--cloth-carry" in carry.provenance["made_by"]
     assert (
         carry.provenance["cloth_carry"]["rmse_m"]

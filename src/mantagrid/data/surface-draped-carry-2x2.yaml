@@ -13,36 +13,36 @@ cloth_carry_gain: 0.33283164770471524
 cloth_carry_length_m: 0.5
 linear_damping_per_s:
   sphere: 0.0
-  egg: 0.10524493997139867
-  apple: 7.10835055998654
-  dice: 0.9318494299385912
-  cube: 0.7213595499957939
+  egg: 0.0
+  apple: 0.8668044798923245
+  dice: 1.7832988800269185
+  cube: 0.5262246998569935
   puck: 0.0
-  cylinder: 0.7213595499957939
+  cylinder: 0.47066968012786436
 default_linear_damping_per_s: 0.0
 object_friction:
   sphere:
   - 0.5
   - 0.005
-  - 0.006001694447747795
+  - 0.006213679912198343
   egg:
   - 0.5
   - 0.005
-  - 0.0032622871557341
+  - 0.003219319276441865
   apple:
   - 0.5
   - 0.005
-  - 0.0033330286460161907
+  - 0.007293999386368531
   dice:
-  - 0.42993335656115933
+  - 0.4177374284274844
   - 0.005
   - 0.002
   cube:
-  - 0.4322625715725157
+  - 0.4299333565611594
   - 0.005
   - 0.002
   puck:
-  - 0.40643118126104094
+  - 0.40787071530516567
   - 0.005
   - 0.002
   cylinder:
@@ -50,7 +50,7 @@ object_friction:
   - 0.005
   - 0.002
 provenance:
-  made_by: mantagrid 0.6.0 `mantagrid surface calibrate --grid 2x2 --fabric-config
+  made_by: mantagrid 0.7.0 `mantagrid surface calibrate --grid 2x2 --fabric-config
     src/mantagrid/data/fabric-draped-fitted.yaml --cloth-carry`
   reference: the MuJoCo fabric backend (FabricPlatform) on the default FabricPlatformConfig
   fabric_config:
@@ -132,63 +132,63 @@ provenance:
     friction:
     - 0.5
     - 0.005
-    - 0.006002
-    path_rmse_catalogue_m: 0.0724
-    path_rmse_fitted_m: 0.0193
+    - 0.006214
+    path_rmse_catalogue_m: 0.071
+    path_rmse_fitted_m: 0.0183
   - object: egg
     ramp_slope: 0.4
-    damping_per_s: 0.1052
+    damping_per_s: 0.0
     friction:
     - 0.5
     - 0.005
-    - 0.003262
-    path_rmse_catalogue_m: 0.0606
-    path_rmse_fitted_m: 0.0117
+    - 0.003219
+    path_rmse_catalogue_m: 0.0542
+    path_rmse_fitted_m: 0.0119
   - object: apple
     ramp_slope: 0.4
-    damping_per_s: 7.1084
+    damping_per_s: 0.8668
     friction:
     - 0.5
     - 0.005
-    - 0.003333
-    path_rmse_catalogue_m: 0.3074
-    path_rmse_fitted_m: 0.0199
+    - 0.007294
+    path_rmse_catalogue_m: 0.296
+    path_rmse_fitted_m: 0.019
   - object: dice
     ramp_slope: 0.4
-    damping_per_s: 0.9318
+    damping_per_s: 1.7833
+    friction:
+    - 0.4177
+    - 0.005
+    - 0.002
+    path_rmse_catalogue_m: 0.0839
+    path_rmse_fitted_m: 0.0069
+  - object: cube
+    ramp_slope: 0.4
+    damping_per_s: 0.5262
     friction:
     - 0.4299
     - 0.005
     - 0.002
-    path_rmse_catalogue_m: 0.0872
-    path_rmse_fitted_m: 0.007
-  - object: cube
-    ramp_slope: 0.4
-    damping_per_s: 0.7214
-    friction:
-    - 0.4323
-    - 0.005
-    - 0.002
-    path_rmse_catalogue_m: 0.0857
-    path_rmse_fitted_m: 0.0114
+    path_rmse_catalogue_m: 0.0837
+    path_rmse_fitted_m: 0.0119
   - object: puck
     ramp_slope: 0.4
     damping_per_s: 0.0
     friction:
-    - 0.4064
+    - 0.4079
     - 0.005
     - 0.002
-    path_rmse_catalogue_m: 0.0775
-    path_rmse_fitted_m: 0.0164
+    path_rmse_catalogue_m: 0.0765
+    path_rmse_fitted_m: 0.0162
   - object: cylinder
     ramp_slope: 0.4
-    damping_per_s: 0.7214
+    damping_per_s: 0.4707
     friction:
     - 0.4558
     - 0.005
     - 0.002
-    path_rmse_catalogue_m: 0.0111
-    path_rmse_fitted_m: 0.0044
+    path_rmse_catalogue_m: 0.0113
+    path_rmse_fitted_m: 0.0042
   cloth_carry:
     rmse_m: 0.01329
     rmse_nothing_moving_m: 0.02718

@@ -20,11 +20,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from importlib import metadata
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from mantagrid.errors import ConfigError
 from mantagrid.layout import Layout
 from mantagrid.platform.base import Platform
+
+if TYPE_CHECKING:
+    from mantagrid.platform.surface.config import SurfaceConfig
 
 BackendFactory = Callable[[Layout, Mapping[str, Any]], Platform]
 
@@ -122,22 +125,35 @@ def _fabric(layout: Layout, options: Mapping[str, Any]) -> Platform:
 def _surface(layout: Layout, options: Mapping[str, Any]) -> Platform:
     """``config``: a surface parameter file (or its contents, a mapping); ``fabric``: the
     sheet whose shipped parameters to use (``draped``, the default, as the fabric's, or
-    ``taut``). Not both."""
-    _only("surface", options, ("config", "fabric"))
-    from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+    ``taut``). Not both. ``actuator_max_speed_m_s``: the actuators' speed limit (m/s; None:
+    the lag alone; default the firmware's, ``SurfaceConfig``'s)."""
+    _only("surface", options, ("config", "fabric", "actuator_max_speed_m_s"))
+    from mantagrid.platform.surface import SurfacePlatform
     from mantagrid.surface.params import sheet_params
 
     path, sheet = options.get("config"), options.get("fabric")
     if path is not None and sheet is not None:
         raise ConfigError("give the surface backend --fabric or --config, not both")
+    stepping: dict[str, Any] = {}
+    if "actuator_max_speed_m_s" in options:
+        stepping["actuator_max_speed_m_s"] = options["actuator_max_speed_m_s"]
     if isinstance(path, Mapping):  # the parameters themselves (what a trial passes)
         from mantagrid.configuration import validate
         from mantagrid.surface.params import SurfaceParams
 
-        return SurfacePlatform(layout, params=validate(SurfaceParams, path, "surface params"))
+        given = validate(SurfaceParams, path, "surface params")
+        return SurfacePlatform(layout, _surface_config(stepping), given)
     if path is not None:
-        return SurfacePlatform(layout, SurfaceConfig(params_file=path))
-    return SurfacePlatform(layout, params=None if sheet is None else sheet_params(sheet))
+        return SurfacePlatform(layout, _surface_config({**stepping, "params_file": path}))
+    params = None if sheet is None else sheet_params(sheet)
+    return SurfacePlatform(layout, _surface_config(stepping), params)
+
+
+def _surface_config(data: Mapping[str, Any]) -> SurfaceConfig:
+    from mantagrid.configuration import validate
+    from mantagrid.platform.surface import SurfaceConfig
+
+    return validate(SurfaceConfig, dict(data), "surface backend options")
 
 
 def _mock(layout: Layout, options: Mapping[str, Any]) -> Platform:

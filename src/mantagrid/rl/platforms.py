@@ -24,6 +24,11 @@ LEARNING_SURFACE_SHEET = "taut"
 the taut sheet's, on which the learning example, its trained policies and the PID
 baselines of ``docs/rl-learning.md`` were made (the surface backend's own default is the
 draped sheet's since 0.6; the environments' PID baselines are not tuned for its well)."""
+LEARNING_ACTUATOR_SPEED_M_S: float | None = None
+"""The speed limit of that surface's actuators in the environments: none, the lag alone, as
+when the trained policies and baselines were made (the surface backend's own default is
+the firmware's 0.15 m/s since 0.7). ``backend_options`` (``actuator_max_speed_m_s``) or a
+platform passed in choose otherwise."""
 
 
 def build_platform(
@@ -36,8 +41,10 @@ def build_platform(
     options = dict(options or {})
     name = canonical_name(backend)
     if tracker is None or tracker == TrackerConfig():
-        if name == "surface" and not options:
-            options = {"fabric": LEARNING_SURFACE_SHEET}
+        if name == "surface":
+            if not options.keys() & {"config", "fabric"}:
+                options["fabric"] = LEARNING_SURFACE_SHEET
+            options.setdefault("actuator_max_speed_m_s", LEARNING_ACTUATOR_SPEED_M_S)
         return create_platform(backend, layout, options)
     if name not in SIMULATED:
         raise ConfigError(
@@ -50,12 +57,7 @@ def build_platform(
             f"backend options (got {', '.join(sorted(options))}); pass a platform instead"
         )
     if name == "surface":
-        from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
-        from mantagrid.surface.params import sheet_params
-
-        return SurfacePlatform(
-            layout, SurfaceConfig(tracker=tracker), sheet_params(LEARNING_SURFACE_SHEET)
-        )
+        return _learning_surface(layout, tracker)
     if name == "fabric":
         from mantagrid.platform.fabric import FabricPlatform, FabricPlatformConfig
 
@@ -64,3 +66,12 @@ def build_platform(
     from mantagrid.platform.mock import MockConfig, MockPlatform
 
     return MockPlatform(layout, MockConfig(tracker=tracker))
+
+
+def _learning_surface(layout: Layout, tracker: TrackerConfig) -> Platform:
+    """The environments' surface: the taut sheet's, its actuators as fast as the lag."""
+    from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
+    from mantagrid.surface.params import sheet_params
+
+    config = SurfaceConfig(tracker=tracker, actuator_max_speed_m_s=LEARNING_ACTUATOR_SPEED_M_S)
+    return SurfacePlatform(layout, config, sheet_params(LEARNING_SURFACE_SHEET))

@@ -19,9 +19,14 @@ from pydantic import Field
 from mantagrid.configuration import ConfigModel, read_yaml, validate
 from mantagrid.errors import ConfigError
 
-SHEET_PARAMS_PATHS = {"taut": "data/surface-2x2.yaml", "draped": "data/surface-draped-2x2.yaml"}
+SHEET_PARAMS_PATHS = {
+    "taut": "data/surface-2x2.yaml",
+    "draped": "data/surface-draped-carry-2x2.yaml",
+}
 """The shipped parameters per fabric sheet: the taut sheet's, and the draped sheet's (fitted
-to the fabric's draped sheet as calibrated against the paper, ``fabric-draped-fitted.yaml``)."""
+to the fabric's draped sheet as calibrated against the paper, ``fabric-draped-fitted.yaml``,
+with its cloth's sideways motion; since 0.7. The draped sheet's without that motion, the
+default until 0.6, is ``data/surface-draped-2x2.yaml``)."""
 DEFAULT_SURFACE_SHEET = "draped"
 """The sheet whose parameters the surface backend runs unless told: the fabric backend's
 default sheet (``platform.fabric.config.DEFAULT_SHEET``; a test keeps the two equal)."""

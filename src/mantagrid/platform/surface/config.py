@@ -30,12 +30,13 @@ class SurfaceConfig(ConfigModel):
         0.05, ge=0.0, le=2.0, description="first-order lag of the actuators (as the fabric's)"
     )
     actuator_max_speed_m_s: float | None = Field(
-        None,
+        0.15,
         gt=0.0,
         le=10.0,
-        description="speed limit of the actuators (m/s; the firmware's is 0.15): the lag "
-        "follows a reference that slews at most this fast "
-        "(mantagrid.platform.actuator_speed); None: the lag alone, unlimited",
+        description="speed limit of the actuators (m/s; the firmware's, firmware/PROTOCOL.md): "
+        "the lag follows a reference that slews at most this fast "
+        "(mantagrid.platform.actuator_speed); None: the lag alone, unlimited (0.6 and "
+        "before, and the fabric backend's default)",
     )
     sag_refresh_m: float = Field(
         0.002,

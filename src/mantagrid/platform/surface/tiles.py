@@ -181,7 +181,11 @@ class TilePlanner:
                     self.shape.layout, position[:, 0], position[:, 1], self.carry_length_m
                 )
                 rates = np.diff(path, axis=0) * (self.carry_gain / self.timestep_s)
-                horizontal = np.einsum("naj,sa->snj", weights, rates).reshape(-1, 2)
+                # (steps, actuators) @ (actuators, objects * 2): one matrix product (an
+                # einsum over the same axes cost 8x as much on 9x9 with 81 objects)
+                actuators = weights.shape[1]
+                by_actuator = weights.transpose(1, 0, 2).reshape(actuators, -1)
+                horizontal = (rates @ by_actuator).reshape(-1, 2)
                 horizontal *= on_sheet[:, None]
                 cloth = along_surface(grad_x, grad_y, horizontal).reshape(steps, n, 3)
         return TilePlan(
