@@ -10,8 +10,10 @@ pytest.importorskip("mujoco")
 
 from mantagrid.layout import Layout
 from mantagrid.objects import get_object
+from mantagrid.platform.base import Platform
 from mantagrid.platform.registry import create_platform
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
+from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
 
 pytestmark = pytest.mark.sim
 
@@ -20,11 +22,16 @@ BLOCKED = {0, 1, 3, 4}
 """The modules A5 is a corner of: no pass into or out of them moves only live actuators."""
 
 
+def _closed_loop(platform: Platform) -> ReachConfig:
+    """Closed loop with the tuning of the platform's sheet (the draped one's by default)."""
+    return tuned_reach_config(platform_sheet(platform), mode="closed-loop")
+
+
 def test_a_reach_routes_round_a_dead_shared_actuator_and_arrives() -> None:
     target = (-0.45, -0.45)  # in M6; the Manhattan route M2 M1 M0 M3 M6 needs A5
     with create_platform("surface", LAYOUT, {"dead_actuators": "A5"}) as platform:
         task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), target)
-        result = run_reach(platform, task, ReachConfig(mode="closed-loop"))
+        result = run_reach(platform, task, _closed_loop(platform))
         assert platform.actuator_heights()[5] == pytest.approx(0.0, abs=1e-9)
     assert result.success, (result.outcome, result.reason)
     assert result.modules_visited == [2, 5, 8, 7, 6]
@@ -35,7 +42,7 @@ def test_a_reach_routes_round_a_dead_shared_actuator_and_arrives() -> None:
 def test_a_target_behind_the_dead_actuator_ends_at_once_naming_it() -> None:
     with create_platform("surface", LAYOUT, {"dead_actuators": [5]}) as platform:
         task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), (0.05, 0.05))  # M4
-        result = run_reach(platform, task, ReachConfig(mode="closed-loop"))
+        result = run_reach(platform, task, _closed_loop(platform))
     assert not result.success and result.outcome == "actuator_dead"
     assert "A5" in result.reason and "M4" in result.reason
     assert result.transfers == 0 and result.time_s < 0.5
@@ -44,7 +51,7 @@ def test_a_target_behind_the_dead_actuator_ends_at_once_naming_it() -> None:
 def test_a_module_with_two_dead_corners_cannot_position() -> None:
     with create_platform("surface", LAYOUT, {"dead_actuators": "A6,A7"}) as platform:
         task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), (0.5, 0.4))  # M2 itself
-        result = run_reach(platform, task, ReachConfig(mode="closed-loop"))
+        result = run_reach(platform, task, _closed_loop(platform))
     assert result.outcome == "actuator_dead"
     assert "A6, A7" in result.reason and "M2" in result.reason
 
@@ -59,7 +66,7 @@ def test_two_objects_in_parallel_keep_to_the_corridor_a_dead_actuator_leaves() -
         ObjectTask(with_name(sphere, "b"), LAYOUT.module_center(2), LAYOUT.module_center(8)),
     ]
     with create_platform("surface", LAYOUT, {"dead_actuators": "A5"}) as platform:
-        result = run_parallel(platform, tasks, ReachConfig(mode="closed-loop"))
+        result = run_parallel(platform, tasks, _closed_loop(platform))
     for name, one in result.results.items():
         assert one.success, (name, one.outcome, one.reason)
         assert not BLOCKED & set(one.modules_visited), (name, one.modules_visited)
@@ -83,7 +90,12 @@ def test_an_actuator_that_dies_mid_run_sends_the_object_round_it() -> None:
                 return None
 
         task = ReachTask(get_object("sphere"), LAYOUT.module_center(2), (-0.45, -0.45))
-        result = run_reach(platform, task, ReachConfig(mode="closed-loop"), recorders=[KillA4()])
+        result = run_reach(
+            platform,
+            task,
+            _closed_loop(platform),
+            recorders=[KillA4()],
+        )
     assert killed == [0.0]
     assert result.success, (result.outcome, result.reason)
     assert result.modules_visited[0] == 2 and result.modules_visited[-1] == 6
