@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -69,15 +70,34 @@ DRAPED_FITTED = Path("src/mantagrid/data/fabric-draped-fitted.yaml")
 
 
 def parse_variant(text: str) -> tuple[str, float | None, float]:
-    """(label, speed limit or None, blend seconds) of ``none``, ``speed=V`` or ``blend=S``."""
-    kind, _, value = text.partition("=")
-    if kind == "none":
+    """(label, speed limit or None, blend seconds) of ``none``, ``speed=V``, ``blend=S`` or
+    both joined by ``+`` (``speed=0.15+blend=0.3``)."""
+    if text == "none":
         return "neither (unlimited)", None, 0.0
-    if kind == "speed":
-        return f"speed {1000 * float(value):.0f} mm/s", float(value), 0.0
-    if kind == "blend":
-        return f"blend {float(value):.1f} s", None, float(value)
-    raise SystemExit(f"bad variant {text!r}: none, speed=V or blend=S")
+    speed: float | None = None
+    blend = 0.0
+    labels: list[str] = []
+    seen: set[str] = set()
+    for part in text.split("+"):
+        kind, _, value = part.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = math.nan
+        if kind in seen:
+            number = math.nan  # each at most once
+        seen.add(kind)
+        if kind == "speed" and number > 0.0:
+            speed = number
+            labels.append(f"speed {1000 * number:.0f} mm/s")
+        elif kind == "blend" and number >= 0.0:
+            blend = number
+            labels.append(f"blend {number:.1f} s")
+        else:
+            raise SystemExit(
+                f"bad variant {text!r}: none, speed=V, blend=S or speed=V+blend=S (V > 0, S >= 0)"
+            )
+    return " + ".join(labels), speed, blend
 
 
 class Variant:
