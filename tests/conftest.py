@@ -9,6 +9,7 @@ pure suite runs on its own; modules that import a MuJoCo backend at the top also
 from __future__ import annotations
 
 import importlib.util
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
@@ -20,13 +21,17 @@ SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 
 @pytest.fixture
-def load_script() -> Callable[[str], ModuleType]:
-    """Import ``scripts/<name>.py`` (the scripts are not a package) as a module."""
+def load_script(monkeypatch: pytest.MonkeyPatch) -> Callable[..., ModuleType]:
+    """Import ``scripts/<name>.py`` (or ``<folder>/<name>.py`` of the repository, for
+    instance ``benchmarks``: neither is a package) as a module, registered in
+    ``sys.modules`` for the test (its dataclasses look their module up there)."""
 
-    def load(name: str) -> ModuleType:
-        spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    def load(name: str, folder: str = "scripts") -> ModuleType:
+        path = SCRIPTS.parent / folder / f"{name}.py"
+        spec = importlib.util.spec_from_file_location(name, path)
         assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)
+        monkeypatch.setitem(sys.modules, name, module)
         spec.loader.exec_module(module)
         return module
 

@@ -1,15 +1,13 @@
 """The speed benchmark's reference: the surface loop's own tiles, stepped again by
 ``mujoco.rollout`` from the loop's start, end in the loop's state to the bit (on a surface
-without the cloth's sideways motion). So the tiles
-are all that the loop gives MuJoCo, and the replay's wall time is the physics of exactly
-the loop's motion (``benchmarks/surface_speed.py``'s ``loop / replay``)."""
+without the cloth's sideways motion). So the tiles are all that the loop gives MuJoCo, and
+the replay's wall time is the physics of exactly the loop's motion
+(``benchmarks/surface_speed.py``'s ``loop / replay``)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
+from collections.abc import Callable
 from importlib import resources
-from pathlib import Path
 from types import ModuleType
 
 import numpy as np
@@ -25,20 +23,11 @@ from mantagrid.surface.params import load_params
 
 pytestmark = pytest.mark.sim
 
-BENCHMARK = Path(__file__).resolve().parents[2] / "benchmarks" / "surface_speed.py"
 
-
-def _benchmark() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("surface_speed", BENCHMARK)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # its dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_the_recorded_tiles_replayed_by_rollout_end_in_the_loops_state() -> None:
-    bench = _benchmark()
+def test_the_recorded_tiles_replayed_by_rollout_end_in_the_loops_state(
+    load_script: Callable[..., ModuleType],
+) -> None:
+    bench = load_script("surface_speed", "benchmarks")
     layout = Layout.from_grid("3x3")
     scene = bench.CASES["3x3-2obj"].build(layout)
     # the draped sheet's surface without the cloth's motion (with it, the loop also shifts
