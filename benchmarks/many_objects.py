@@ -39,7 +39,7 @@ from mantagrid.objects import CATALOGUE, resolve_object, with_name
 from mantagrid.platform.registry import create_platform
 from mantagrid.runtime.parallel import ObjectTask, run_parallel
 from mantagrid.runtime.reach import ReachTask, run_reach
-from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+from mantagrid.runtime.tuning import platform_reach_config
 
 THRESHOLD_M = 0.03
 START_CLEARANCE_M = 0.02
@@ -115,7 +115,7 @@ def main() -> None:
                 if args.handover_blend is None
                 else {"closed_loop": {"handover_blend_s": args.handover_blend}}
             )
-            config = tuned_reach_config(platform_sheet(platform), mode="closed-loop", **extra)
+            config = platform_reach_config(platform, mode="closed-loop", **extra)
             t0 = time.perf_counter()
             result = run_parallel(platform, tasks, config, seed=args.seed)
             wall_parallel = time.perf_counter() - t0

@@ -55,7 +55,7 @@ def parts_of_a_surface_reach(grid: str, obj: str, target: tuple[float, float], r
     from mantagrid.platform.registry import create_platform
     from mantagrid.runtime.reach import ReachTask
     from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
-    from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+    from mantagrid.runtime.tuning import platform_reach_config
 
     t_import = time.perf_counter() - t0
     layout = Layout.from_grid(grid)
@@ -65,7 +65,7 @@ def parts_of_a_surface_reach(grid: str, obj: str, target: tuple[float, float], r
     spec = resolve_object(obj)
     options = ReachJobOptions(
         task=ReachTask(spec, layout.module_center(0), target),
-        config=tuned_reach_config(platform_sheet(platform), mode="closed-loop"),
+        config=platform_reach_config(platform, mode="closed-loop"),
         runs_dir=runs,
         show_progress=False,
         figures=False,

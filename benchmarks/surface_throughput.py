@@ -37,7 +37,7 @@ from mantagrid.layout import Layout
 from mantagrid.objects import resolve_object
 from mantagrid.platform.surface import SurfacePlatform
 from mantagrid.runtime.reach import ReachTask, run_reach
-from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+from mantagrid.runtime.tuning import platform_reach_config
 
 
 @dataclass(frozen=True)
@@ -51,8 +51,8 @@ def run_task(task: SuiteTask) -> Episode:
     """One suite task as a closed-loop reach on a fresh surface platform."""
     layout = Layout.from_grid(task.grid)
     with SurfacePlatform(layout) as platform:
-        config = tuned_reach_config(
-            platform_sheet(platform),
+        config = platform_reach_config(
+            platform,
             mode="closed-loop",
             timeout_s=TIMEOUT_BASE_S + TIMEOUT_PER_HOP_S * task.hops,
         )

@@ -28,7 +28,8 @@ from mantagrid.layout import Layout
 from mantagrid.objects import CATALOGUE
 from mantagrid.platform.base import PlacedObject
 from mantagrid.platform.registry import create_platform
-from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+from mantagrid.runtime.tuning import platform_reach_config
+from mantagrid.viewer.frames import ViewerFrame
 from mantagrid.viewer.live import LiveViewer
 from mantagrid.viewer.page_commands import TargetCommand
 from mantagrid.viewer.server import start_server, url_of
@@ -55,6 +56,14 @@ def project(camera: Any, point: np.ndarray, width: float, height: float) -> tupl
     return ((ndc_x + 1.0) / 2.0 * width, (1.0 - ndc_y) / 2.0 * height)
 
 
+def _frame(viewer: LiveViewer) -> ViewerFrame:
+    """The scene's latest frame (the run has started, so there is one)."""
+    frame = viewer.scene.frame
+    if frame is None:
+        raise RuntimeError("the viewer has shown no frame yet")
+    return frame
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--backend", default="fabric")
@@ -72,14 +81,14 @@ def main() -> int:
     failures: list[str] = []
     with create_platform(args.backend, layout) as platform:
         viewer = LiveViewer(server, platform, [sphere], interactive=True, speed=1.0)
-        session = ViewSession(platform, viewer, tuned_reach_config(platform_sheet(platform)))
+        session = ViewSession(platform, viewer, platform_reach_config(platform))
         session.start([PlacedObject(sphere, *layout.module_center(0))])
         session.send("sphere", demo_target(layout))
         runner = threading.Thread(target=session.run, args=(45.0,), daemon=True)
         print(f"viewer at {url}; {args.backend} {args.grid}; the sphere sent to the demo target")
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=args.chromium, args=WEBGL_FLAGS)
-            page = browser.new_page(viewport=SIZE)
+            page = browser.new_page(viewport={"width": SIZE["width"], "height": SIZE["height"]})
             page.goto(url)
             page.wait_for_selector("canvas", timeout=30000)
             deadline = time.monotonic() + 30
@@ -94,7 +103,7 @@ def main() -> int:
                 print(f"(the WebGL notice stays: {str(err).splitlines()[0]})")
             time.sleep(8.0)  # the sphere on its way (real time)
             page.screenshot(path=str(args.out / "viewer-demo.png"))
-            print(f"page shows: {viewer.pacer.describe()}  (t={viewer.scene.frame.time_s:.1f} s)")
+            print(f"page shows: {viewer.pacer.describe()}  (t={_frame(viewer).time_s:.1f} s)")
             shown = page.inner_text("body")
             if "real-time factor" not in shown:
                 failures.append("the page does not show the real-time factor")
@@ -120,8 +129,9 @@ def main() -> int:
             page.screenshot(path=str(args.out / "viewer-target.png"))
             time.sleep(9.0)
             page.screenshot(path=str(args.out / "viewer-reached.png"))
-            print(f"page shows: {viewer.pacer.describe()}  (t={viewer.scene.frame.time_s:.1f} s)")
-            where = viewer.scene.frame.objects["sphere"].position
+            frame = _frame(viewer)
+            print(f"page shows: {viewer.pacer.describe()}  (t={frame.time_s:.1f} s)")
+            where = frame.objects["sphere"].position
             print(
                 f"sphere at ({where[0]:+.3f}, {where[1]:+.3f}), in M{layout.module_at(*where[:2])}"
             )

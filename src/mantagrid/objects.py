@@ -191,6 +191,25 @@ def catalogue_names() -> list[str]:
     return list(CATALOGUE)
 
 
+KINDRED: dict[tuple[str, bool], str] = {
+    ("sphere", False): "sphere",
+    ("ellipsoid", False): "egg",
+    ("box", False): "cube",
+    ("cylinder", False): "puck",
+    ("cylinder", True): "cylinder",
+}
+"""(shape, lying) -> the catalogue object that moves like it: a sphere rolls, a box slides,
+a standing cylinder slides like the puck, a lying one rolls like the cylinder."""
+
+
+def kindred_name(spec: ObjectSpec) -> str:
+    """The catalogue object whose per-object settings (gains, schedules) an object not in a
+    table takes: itself for a catalogue name, else the catalogue object of its shape."""
+    if spec.name in CATALOGUE:
+        return spec.name
+    return KINDRED.get((spec.shape, spec.lying), spec.shape)
+
+
 def get_object(name: str) -> ObjectSpec:
     """A catalogue entry by name or alias."""
     key = ALIASES.get(name.strip().lower(), name.strip().lower())

@@ -13,7 +13,7 @@ from mantagrid.objects import get_object
 from mantagrid.platform.base import Platform
 from mantagrid.platform.registry import create_platform
 from mantagrid.runtime.reach import ReachConfig, ReachTask, run_reach
-from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+from mantagrid.runtime.tuning import platform_reach_config
 
 pytestmark = pytest.mark.sim
 
@@ -23,8 +23,8 @@ BLOCKED = {0, 1, 3, 4}
 
 
 def _closed_loop(platform: Platform) -> ReachConfig:
-    """Closed loop with the tuning of the platform's sheet (the draped one's by default)."""
-    return tuned_reach_config(platform_sheet(platform), mode="closed-loop")
+    """Closed loop with the platform's tuning (the draped sheet's, the surface's over it)."""
+    return platform_reach_config(platform, mode="closed-loop")
 
 
 def test_a_reach_routes_round_a_dead_shared_actuator_and_arrives() -> None:

@@ -20,7 +20,7 @@ from mantagrid.platform.registry import backend_names, create_platform
 from mantagrid.platform.surface import SurfaceConfig, SurfacePlatform
 from mantagrid.platform.tracking import TrackerConfig
 from mantagrid.runtime.reach import ReachTask, run_reach
-from mantagrid.runtime.tuning import tuned_reach_config
+from mantagrid.runtime.tuning import platform_reach_config
 from mantagrid.surface import SurfaceParams, default_params, save_params
 from mantagrid.surface.params import load_params, sheet_params
 
@@ -189,7 +189,7 @@ def test_a_reach_task_succeeds_on_the_surface_backend() -> None:
     start = LAYOUT.module_center(0)
     target = (0.3, -0.2)
     task = ReachTask(get_object("sphere"), start, target)
-    config = tuned_reach_config(platform.sheet, mode="closed-loop")  # the draped tuning
+    config = platform_reach_config(platform, mode="closed-loop")  # the surface's tuning
     result = run_reach(platform, task, config, seed=0)
     assert result.outcome == "reached"
     assert result.final_error_m < 0.03

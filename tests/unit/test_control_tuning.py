@@ -92,3 +92,53 @@ def test_a_trial_runs_with_its_sheets_tuning() -> None:
     assert sheet_of({"backend": "mock"}) is None
     assert tuning_digest({"fabric": "taut"}) == ""  # the code's defaults are the taut sheet's
     assert tuning_digest({}) != "" and tuning_digest({}) == tuning_digest({"fabric": "draped"})
+
+
+def test_the_surface_backend_runs_its_own_tuning_over_the_draped_sheets() -> None:
+    fabric = tuned_reach_config("draped")
+    surface = tuned_reach_config("draped", backend="surface")
+    assert sheet_tuning("draped", "fabric") == sheet_tuning("draped")
+    assert sheet_tuning("taut", "surface") == {}  # no overlay for the taut sheet
+    for name in CATALOGUE:
+        mine, base = surface.gains_for(name), fabric.gains_for(name)
+        assert mine.max_tilt_rad > base.max_tilt_rad
+        assert mine.kp == base.kp and mine.ki == base.ki  # merged key by key
+        assert surface.schedule_for(name) == fabric.schedule_for(name)
+
+
+def test_a_platform_says_which_tuning_it_runs() -> None:
+    from mantagrid.runtime.tuning import platform_backend, platform_reach_config, platform_sheet
+
+    class Fabric:
+        sheet = "draped"
+
+    class Surface(Fabric):
+        tuning_backend = "surface"
+
+    assert platform_sheet(Surface()) == "draped" and platform_backend(Surface()) == "surface"
+    assert platform_backend(Fabric()) is None and platform_sheet(object()) is None
+    assert platform_reach_config(Surface()) == tuned_reach_config("draped", backend="surface")
+    assert platform_reach_config(Fabric(), mode="timed") == tuned_reach_config(
+        "draped", mode="timed"
+    )
+    assert platform_reach_config(object()) == ReachConfig()
+
+
+def test_an_object_not_in_the_tuning_takes_the_gains_of_its_kind() -> None:
+    from mantagrid.objects import parse_object, with_name
+
+    config = tuned_reach_config("draped")
+    box = parse_object("box:size=0.04,mass=0.05")
+    standing = with_name(parse_object("puck"), "my-tin")
+    lying = with_name(parse_object("cylinder"), "my-bottle")
+    assert box.name == "box"
+    assert config.gains_for(box) == config.gains_for("cube")
+    assert config.gains_for(standing) == config.gains_for("puck")
+    assert config.schedule_for(lying) == config.schedule_for("cylinder")
+    assert config.gains_for(with_name(parse_object("egg"), "quail")) == config.gains_for("egg")
+    # by name only, as before, a name the table lacks gets the code's default
+    assert config.gains_for("box") != config.gains_for("cube")
+    # without a table (the taut sheet's code defaults) an object keeps its name's default:
+    # a custom box's friction is not the printed cube's
+    taut = tuned_reach_config("taut")
+    assert taut.gains_for(box) == gains_for("box") == gains_for("sphere")

@@ -146,3 +146,30 @@ def test_surface_validation_with_a_surface_config_runs_those_parameters(tmp_path
     assert EXPERIMENT.command(ExperimentOptions(quick=True, surface_config=path)) == (
         f"mantagrid surface validate --quick --surface-config {path}"
     )
+
+
+def test_a_trial_can_run_without_its_backends_tuning() -> None:
+    """The surface's validation runs both backends under the sheet's (the fabric's) tuning."""
+    from mantagrid.experiments.trials import BACKEND_TUNING, trial_reach_config, tuning_digest
+    from mantagrid.runtime.tuning import tuned_reach_config
+
+    (surface,) = on_backend(TRIALS, "surface", tuned=True)
+    plain = Trial(surface.key, {**surface.params, BACKEND_TUNING: False}, surface.seed)
+    assert trial_reach_config(surface) == tuned_reach_config("draped", backend="surface")
+    assert trial_reach_config(plain) == tuned_reach_config("draped")
+    assert tuning_digest(surface.params) != tuning_digest(plain.params)
+
+
+def test_sheet_tuning_only_runs_the_surface_under_the_fabrics_controller() -> None:
+    """``--sheet-tuning``: the surface's rows under the sheet's tuning alone, with a
+    definition of their own (rows of the two never stand in for each other)."""
+    from mantagrid.experiments.trials import trial_reach_config
+    from mantagrid.runtime.tuning import tuned_reach_config
+
+    (own,) = on_backend(TRIALS, "surface", tuned=True)
+    (plain,) = on_backend(TRIALS, "surface", tuned=True, backend_tuning=False)
+    assert own.key == plain.key and own.definition != plain.definition
+    assert trial_reach_config(plain) == tuned_reach_config("draped")
+    options = ExperimentOptions(backend="surface", backend_tuning=False)
+    assert experiment_command("reach-suite", options).endswith("--backend surface --sheet-tuning")
+    assert "--sheet-tuning" not in experiment_command("reach-suite", ExperimentOptions())

@@ -63,6 +63,14 @@ def register(app: typer.Typer) -> None:
         repeats: Annotated[
             int | None, typer.Option("--repeats", help="at most this many seeds per trial")
         ] = None,
+        sheet_tuning: Annotated[
+            bool,
+            typer.Option(
+                "--sheet-tuning",
+                help="run under the sheet's control tuning alone, without the backend's own "
+                "over it (the surface's): to compare the two backends under one controller",
+            ),
+        ] = False,
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
         trial: Annotated[
             str | None,
@@ -101,6 +109,7 @@ def register(app: typer.Typer) -> None:
             fabric=fabric,
             fabric_config=fabric_config,
             repeats=repeats,
+            backend_tuning=not sheet_tuning,
             executor=where.kind,
             address=where.address,
         )

@@ -89,7 +89,7 @@ def _run(
     from mantagrid.platform.registry import create_platform
     from mantagrid.runtime.reach import ReachTask
     from mantagrid.runtime.reach_job import ReachJobOptions, run_reach_job
-    from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+    from mantagrid.runtime.tuning import platform_reach_config, tuned_reach_config
 
     layout = Layout.from_grid(grid)
     spec = resolve_object(obj)
@@ -115,7 +115,7 @@ def _run(
         recorders = enter_viewer(
             stack, view, platform, [spec], targets={spec.name: target_xy}, routes=routes
         )
-        reach_config = tuned_reach_config(platform_sheet(platform), **requested)
+        reach_config = platform_reach_config(platform, **requested)
         options = ReachJobOptions(
             task=ReachTask(spec, start_xy, target_xy),
             config=reach_config,

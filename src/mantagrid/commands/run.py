@@ -65,7 +65,7 @@ def register(app: typer.Typer) -> None:
         from mantagrid.platform.registry import create_platform
         from mantagrid.runtime.multi_job import MultiJobOptions, run_multi_job
         from mantagrid.runtime.task_file import load_tasks
-        from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+        from mantagrid.runtime.tuning import platform_reach_config, tuned_reach_config
 
         layout = Layout.from_grid(grid)
         object_tasks = load_tasks(tasks, layout)
@@ -85,7 +85,7 @@ def register(app: typer.Typer) -> None:
             recorders = enter_viewer(stack, viewing, platform, specs, targets=targets)
             options = MultiJobOptions(
                 tasks=object_tasks,
-                config=tuned_reach_config(platform_sheet(platform), mode=mode, timeout_s=timeout_s),
+                config=platform_reach_config(platform, mode=mode, timeout_s=timeout_s),
                 policy=policy,
                 seed=seed,
                 runs_dir=runs_dir,

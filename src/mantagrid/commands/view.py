@@ -205,7 +205,7 @@ def register(app: typer.Typer) -> None:
         from mantagrid.objects import resolve_object
         from mantagrid.platform.base import PlacedObject, Scene
         from mantagrid.platform.registry import create_platform
-        from mantagrid.runtime.tuning import platform_sheet, tuned_reach_config
+        from mantagrid.runtime.tuning import platform_reach_config
         from mantagrid.viewer.server import require_viser
         from mantagrid.viewer.session import ViewSession
 
@@ -228,7 +228,7 @@ def register(app: typer.Typer) -> None:
                 platform, specs, host=host, port=port, speed=pace, interactive=True
             ) as viewer,
         ):
-            config = tuned_reach_config(platform_sheet(platform))
+            config = platform_reach_config(platform)
             session = ViewSession(platform, viewer, config, compensation=compensation, seed=seed)
             session.start(placed)
             if target is not None:

@@ -45,6 +45,11 @@ class ExperimentOptions(ConfigModel):
     fabric_config: Path | None = Field(
         None, description="a whole fabric config (YAML; e.g. a calibration) instead of --fabric"
     )
+    backend_tuning: bool = Field(
+        True,
+        description="run the backend's own control tuning over the sheet's (the surface's, "
+        "runtime.tuning.BACKEND_TUNINGS); False (--sheet-tuning): the sheet's alone",
+    )
     surface_config: Path | None = Field(
         None,
         description="surface validation only: a surface parameter file (YAML) for the surface "

@@ -70,4 +70,6 @@ def experiment_command(name: str, options: ExperimentOptions) -> str:
         parts.append(f"--fabric-config {options.fabric_config}")
     elif options.fabric != DEFAULT_FABRIC:
         parts.append(f"--fabric {options.fabric}")
+    if not options.backend_tuning:
+        parts.append("--sheet-tuning")
     return " ".join(parts)

@@ -64,16 +64,20 @@ def on_backend(
     fabric_config: Path | None = None,
     *,
     tuned: bool = False,
+    backend_tuning: bool = True,
 ) -> list[Trial]:
     """The trials to run on ``backend`` (with the ``fabric`` sheet, or the whole fabric
     config in the YAML file ``fabric_config``): the key gets the backend's name in front
     (``draped-`` for the draped sheet, ``cfg-<hash>-`` for a config file), the params a
     ``backend`` (a ``fabric``, a ``fabric_config`` mapping), the definition the physics'
     fingerprint (and, where ``tuned``, the hash of the sheet's control tuning: for
-    experiments whose trials run the reach executor)."""
+    experiments whose trials run the reach executor; ``backend_tuning=False`` runs them
+    under the sheet's tuning alone, ``BACKEND_TUNING`` in their params)."""
     out = _on_backend(trials, backend, fabric, fabric_config)
     if not tuned:
         return out
+    if not backend_tuning:
+        out = [Trial(t.key, {**t.params, BACKEND_TUNING: False}, t.seed, t.definition) for t in out]
     return [
         Trial(t.key, t.params, t.seed, _joined(t.definition, tuning_digest(t.params))) for t in out
     ]
@@ -131,12 +135,27 @@ def sheet_of(params: Mapping[str, Any]) -> str | None:
     return str(params.get("fabric", DEFAULT_FABRIC))
 
 
+BACKEND_TUNING = "backend_tuning"
+"""Trial param: False runs a trial under its sheet's tuning alone, without its backend's
+overlay (``runtime.tuning.BACKEND_TUNINGS``): the surface's validation compares the two
+backends under one controller, the fabric's."""
+
+
+def tuning_backend(params: Mapping[str, Any]) -> str | None:
+    """The backend whose tuning overlay trial params run with (None: the sheet's alone)."""
+    if params.get(BACKEND_TUNING, True) is False:
+        return None
+    return str(params.get("backend", DEFAULT_BACKEND))
+
+
 def trial_reach_config(trial: Trial, **overrides: Any) -> ReachConfig:
-    """The reach config of a trial: its sheet's control tuning (``runtime.tuning``), then
-    ``overrides`` (for instance ``mode``) over it."""
+    """The reach config of a trial: its sheet's control tuning (``runtime.tuning``), its
+    backend's over it (unless the params say ``backend_tuning: False``), then
+    ``overrides`` (for instance ``mode``)."""
     from mantagrid.runtime.tuning import tuned_reach_config
 
-    return tuned_reach_config(sheet_of(trial.params), **overrides)
+    params = trial.params
+    return tuned_reach_config(sheet_of(params), backend=tuning_backend(params), **overrides)
 
 
 def tuning_digest(params: Mapping[str, Any]) -> str:
@@ -144,7 +163,7 @@ def tuning_digest(params: Mapping[str, Any]) -> str:
     that rows made with another tuning run again."""
     from mantagrid.runtime.tuning import sheet_tuning
 
-    tuning = sheet_tuning(sheet_of(params))
+    tuning = sheet_tuning(sheet_of(params), tuning_backend(params))
     return config_digest(tuning) if tuning else ""
 
 

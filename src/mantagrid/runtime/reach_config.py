@@ -16,7 +16,7 @@ from mantagrid.control.passing import (
 )
 from mantagrid.control.position import PositionGains
 from mantagrid.control.position import gains_for as default_gains_for
-from mantagrid.objects import ObjectSpec
+from mantagrid.objects import ObjectSpec, kindred_name
 
 PassMode = Literal["timed", "closed-loop"]
 PASS_MODES: tuple[PassMode, ...] = ("timed", "closed-loop")
@@ -136,22 +136,39 @@ class ReachConfig(ConfigModel):
     stale_wait_s: float = Field(2.0, gt=0.0, description="no valid pose this long: give up")
     max_replans: int = Field(3, ge=0, le=20)
 
-    def gains_for(self, object_name: str) -> PositionGains:
-        """The position gains an object gets: ``gains``, its ``object_gains``, the default."""
+    def gains_for(self, obj: ObjectSpec | str) -> PositionGains:
+        """The position gains an object gets: ``gains``, its ``object_gains`` (by its name,
+        then, for an object not in the table such as a custom box, by the catalogue object
+        of its kind: ``objects.kindred_name``), the code's default for its name."""
         if self.gains is not None:
             return self.gains
-        return self.object_gains.get(object_name) or default_gains_for(object_name)
+        for name in _lookup_names(obj):
+            if name in self.object_gains:
+                return self.object_gains[name]
+        return default_gains_for(_lookup_names(obj)[0])
 
-    def schedule_for(self, object_name: str) -> PassingSchedule:
-        """The first timed schedule an object gets: ``schedule``, ``schedules``, the default."""
+    def schedule_for(self, obj: ObjectSpec | str) -> PassingSchedule:
+        """The first timed schedule an object gets: ``schedule``, ``schedules`` (by name,
+        then by kind, as :meth:`gains_for`), the code's default for its name."""
         if self.schedule is not None:
             return self.schedule
-        return self.schedules.get(object_name) or timed_schedule_for(object_name)
+        for name in _lookup_names(obj):
+            if name in self.schedules:
+                return self.schedules[name]
+        return timed_schedule_for(_lookup_names(obj)[0])
 
     @property
     def threshold_m(self) -> float:
         """The success radius (``success.threshold_m``)."""
         return self.success.threshold_m
+
+
+def _lookup_names(obj: ObjectSpec | str) -> tuple[str, ...]:
+    """The names an object's per-object settings are looked up by: its own, then its kind's."""
+    if isinstance(obj, str):
+        return (obj,)
+    kin = kindred_name(obj)
+    return (obj.name,) if kin == obj.name else (obj.name, kin)
 
 
 @dataclass(frozen=True)

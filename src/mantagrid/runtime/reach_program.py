@@ -117,8 +117,8 @@ class ReachProgram:
         self.name = task.obj.name
         self.target_module = layout.module_of(*task.target)  # raises outside the workspace
         layout.module_of(*task.start)
-        self.gains = self.config.gains_for(task.obj.name)
-        self.schedule = self.config.schedule_for(task.obj.name)
+        self.gains = self.config.gains_for(task.obj)
+        self.schedule = self.config.schedule_for(task.obj)
         self.events: list[Event] = []
         self.visited: list[int] = []
         self.transfers = 0

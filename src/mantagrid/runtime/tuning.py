@@ -26,6 +26,13 @@ from mantagrid.runtime.reach_config import ReachConfig
 SHEET_TUNINGS: Mapping[str, str | None] = {"taut": None, "draped": "control-draped.yaml"}
 """Sheet kind -> the packaged tuning file (None: the code's defaults)."""
 
+BACKEND_TUNINGS: Mapping[tuple[str, str], str] = {
+    ("draped", "surface"): "control-draped-surface.yaml"
+}
+"""(sheet kind, backend) -> a packaged tuning applied over the sheet's, where that backend's
+plant differs from the fabric the sheet's tuning was derived on (the surface's well moves
+further per radian of tilt than the fabric's geometry says: docs/control.md)."""
+
 
 @runtime_checkable
 class SheetPlatform(Protocol):
@@ -36,9 +43,31 @@ class SheetPlatform(Protocol):
     def sheet(self) -> str: ...
 
 
+@runtime_checkable
+class TunedBackend(Protocol):
+    """A platform whose backend has a tuning of its own over its sheet's
+    (:data:`BACKEND_TUNINGS`): the surface backend."""
+
+    @property
+    def tuning_backend(self) -> str: ...
+
+
 def platform_sheet(platform: object) -> str | None:
     """The sheet kind of a platform, None where it has none (mock, hardware)."""
     return platform.sheet if isinstance(platform, SheetPlatform) else None
+
+
+def platform_backend(platform: object) -> str | None:
+    """The backend name a platform's tuning overlay is looked up by (None: no overlay)."""
+    return platform.tuning_backend if isinstance(platform, TunedBackend) else None
+
+
+def platform_reach_config(platform: object, **overrides: Any) -> ReachConfig:
+    """The reach config for a platform: its sheet's tuning, its backend's over that, then
+    ``overrides``."""
+    return tuned_reach_config(
+        platform_sheet(platform), backend=platform_backend(platform), **overrides
+    )
 
 
 def _tuning_data(data: Any, source: str) -> dict[str, Any]:
@@ -57,15 +86,22 @@ def load_tuning(path: str | Path) -> dict[str, Any]:
     return _tuning_data(read_yaml(path, "control tuning"), str(path))
 
 
-def sheet_tuning(sheet: str | None) -> dict[str, Any]:
-    """The packaged tuning of a sheet kind (``taut``, ``draped``; None: the code's defaults)."""
+def sheet_tuning(sheet: str | None, backend: str | None = None) -> dict[str, Any]:
+    """The packaged tuning of a sheet kind (``taut``, ``draped``; None: the code's defaults),
+    with ``backend``'s overlay over it where :data:`BACKEND_TUNINGS` has one."""
     if sheet is None:
         return {}
     if sheet not in SHEET_TUNINGS:
         raise ConfigError(f"no control tuning for sheet {sheet!r}; known: {sorted(SHEET_TUNINGS)}")
     name = SHEET_TUNINGS[sheet]
-    if name is None:
-        return {}
+    data = {} if name is None else _packaged_tuning(name)
+    overlay = BACKEND_TUNINGS.get((sheet, backend)) if backend is not None else None
+    if overlay is not None:
+        data = merged(data, _packaged_tuning(overlay))
+    return data
+
+
+def _packaged_tuning(name: str) -> dict[str, Any]:
     import yaml
 
     text = resources.files("mantagrid").joinpath(f"data/{name}").read_text(encoding="utf-8")
@@ -84,8 +120,13 @@ def merged(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, Any]
 
 
 def tuned_reach_config(
-    sheet: str | None = None, tuning: Mapping[str, Any] | None = None, **overrides: Any
+    sheet: str | None = None,
+    tuning: Mapping[str, Any] | None = None,
+    *,
+    backend: str | None = None,
+    **overrides: Any,
 ) -> ReachConfig:
-    """A reach config: the sheet's tuning (or ``tuning``), then ``overrides`` over it."""
-    data = dict(tuning) if tuning is not None else sheet_tuning(sheet)
+    """A reach config: the sheet's tuning with ``backend``'s overlay (or ``tuning``), then
+    ``overrides`` over it."""
+    data = dict(tuning) if tuning is not None else sheet_tuning(sheet, backend)
     return validate(ReachConfig, merged(data, overrides), "reach config")

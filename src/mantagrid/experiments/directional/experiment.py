@@ -65,6 +65,7 @@ class Directional:
             options.fabric,
             options.fabric_config,
             tuned=True,
+            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

@@ -86,6 +86,7 @@ class MultiObject:
             options.fabric,
             options.fabric_config,
             tuned=True,
+            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

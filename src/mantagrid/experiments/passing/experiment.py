@@ -53,6 +53,7 @@ class Passing:
             options.fabric,
             options.fabric_config,
             tuned=True,
+            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

@@ -75,7 +75,14 @@ class ReachSuite:
             params = {**asdict(task), "object": task.object_label, "hops": task.hops, "mode": mode}
             key = f"t{task.index:03d}-{task.grid}-{task.object_label}-{mode}"
             out.append(Trial(key, params, task.index, config_digest(params)))
-        return on_backend(out, options.backend, options.fabric, options.fabric_config, tuned=True)
+        return on_backend(
+            out,
+            options.backend,
+            options.fabric,
+            options.fabric_config,
+            tuned=True,
+            backend_tuning=options.backend_tuning,
+        )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         p = trial.params

@@ -7,7 +7,13 @@ from typing import Any
 
 from mantagrid.experiments.interference.scenarios import SCENARIOS, STRATEGY_CHOICES, definition
 from mantagrid.experiments.options import DEFAULT_FABRIC, ExperimentOptions
-from mantagrid.experiments.trials import Trial, config_digest, platform_fingerprint, tuning_digest
+from mantagrid.experiments.trials import (
+    BACKEND_TUNING,
+    Trial,
+    config_digest,
+    platform_fingerprint,
+    tuning_digest,
+)
 
 NAME = "surface-validation"
 GRID = "2x2"
@@ -77,7 +83,7 @@ def validation_trials(options: ExperimentOptions) -> list[Trial]:
         for backend in BACKENDS:
             extra = sheet if backend == "fabric" else surface_sheet
             prefix = label if backend == "fabric" else surface_label
-            full = {**params, "case": case, "backend": backend, **extra}
+            full = {**params, "case": case, "backend": backend, **extra, BACKEND_TUNING: False}
             parts = (_definition(params), physics[backend], tuning_digest(full))
             trials.append(Trial(f"{prefix}-{case}", full, 0, "+".join(p for p in parts if p)))
     return trials

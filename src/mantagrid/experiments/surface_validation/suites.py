@@ -11,7 +11,12 @@ from mantagrid.experiments.episodes import leg_summary, simulate_reach_sequence
 from mantagrid.experiments.interference.trial import run_trial as run_interference_trial
 from mantagrid.experiments.surface_validation.cases import GRID
 from mantagrid.experiments.target_reaching import EXPERIMENT as TARGET_REACHING
-from mantagrid.experiments.trials import Trial, trial_backend_options, trial_reach_config
+from mantagrid.experiments.trials import (
+    BACKEND_TUNING,
+    Trial,
+    trial_backend_options,
+    trial_reach_config,
+)
 from mantagrid.layout import Layout
 
 
@@ -56,6 +61,7 @@ def _run_reach(trial: Trial, runs_dir: Path) -> dict[str, Any]:
             "mode": "closed-loop",
             "object": trial.params["object"],
             "backend": trial.params["backend"],
+            BACKEND_TUNING: False,
             **_sheet(trial),
         },
         trial.seed,

@@ -99,7 +99,14 @@ class TargetReaching:
             for mode in modes
             for obj in objects
         ]
-        return on_backend(out, options.backend, options.fabric, options.fabric_config, tuned=True)
+        return on_backend(
+            out,
+            options.backend,
+            options.fabric,
+            options.fabric_config,
+            tuned=True,
+            backend_tuning=options.backend_tuning,
+        )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         grid, mode, obj = trial.params["grid"], trial.params["mode"], trial.params["object"]

@@ -119,6 +119,12 @@ class SurfacePlatform(MujocoPlatform):
         catenaries (``slack_ratio`` set), else ``taut``; the control tuning follows it."""
         return "taut" if self.params.slack_ratio is None else "draped"
 
+    @property
+    def tuning_backend(self) -> str:
+        """The name the surface's own control tuning is looked up by
+        (``runtime.tuning.BACKEND_TUNINGS``, over the sheet's)."""
+        return "surface"
+
     def describe(self) -> dict[str, Any]:
         info = super().describe()
         info["surface"] = self.config.model_dump(mode="json")

@@ -1,0 +1,24 @@
+# The reach executor's tuning for the draped sheet's SURFACE backend (mantagrid.runtime.tuning,
+# BACKEND_TUNINGS): applied over control-draped.yaml (the fabric's), nested keys merged, so
+# it names only what differs. Derived in 0.8 on the surface's reach suite
+# (`mantagrid experiment reach-suite --backend surface`, tasks of seed 2026) and checked on a
+# second draw of 100 tasks (seed 7) it was not derived on; docs/control.md, "The surface
+# backend's tuning". Every value is the same for every object, as in the fabric's tuning.
+tuning:
+  object_gains:
+    # - max_tilt_rad 0.6747 = atan(2 * 0.2 m stroke / 0.5 m pitch), the platform's own
+    #   limit (the fabric's 20 deg held every target more than ~0.11 m from a module's
+    #   centre out of reach: all 49 failures of 0.7's suite were such targets);
+    # - well_shift_m_per_rad 0.466: the surface's own well, not the slack cloth's geometry
+    #   (0.301): mantagrid.surface.well.well_shift_per_rad(default_params()) (a test keeps
+    #   the two equal);
+    # - dither_m 0.006 (0.002): the paper's alpha; the surface's dents (rolling and static
+    #   friction fitted to the fabric's) hold an object on slopes up to ~15 deg, and a
+    #   larger dither shakes it free.
+    sphere: &surface {max_tilt_rad: 0.6747, well_shift_m_per_rad: 0.466, dither_m: 0.006}
+    apple: *surface
+    egg: *surface
+    cylinder: *surface
+    cube: *surface
+    puck: *surface
+    dice: *surface

@@ -1,0 +1,75 @@
+"""Where the surface's well lies under a tilt (mantagrid.surface.well), against the closed
+form of a parabolic well, and the surface tuning's feedforward against the shipped surface."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from mantagrid.errors import ConfigError
+from mantagrid.runtime.tuning import sheet_tuning
+from mantagrid.surface.params import default_params
+from mantagrid.surface.well import well_bottom_offset, well_shift_per_rad
+
+PITCH = 0.5
+SAG = 0.1
+PARABOLIC = default_params().model_copy(
+    update={
+        "slack_ratio": None,
+        "inner_edge_sag_m": 0.0,
+        "outer_edge_sag_m": 0.0,
+        "interior_sag_m": SAG,
+        "stretch_gain": 0.0,
+        "cross_stretch": 0.0,
+        "edge_profile_exponent": 1.0,
+        "interior_profile_exponent": 1.0,
+    }
+)
+"""Straight boundaries and an interior bump of exponent 1: along the module's centre line
+the surface is ``tan(t) x - SAG (1 - 4 x^2 / p^2)``, whose lowest point lies at
+``x = -tan(t) p^2 / (8 SAG)``."""
+
+
+@pytest.mark.parametrize("tilt", [0.0, 0.02, 0.1, 0.2, 0.3])
+def test_the_well_of_a_parabolic_module_moves_as_the_closed_form_says(tilt: float) -> None:
+    expected = math.tan(tilt) * PITCH**2 / (8 * SAG)
+    assert well_bottom_offset(PARABOLIC, tilt, PITCH) == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_level_module_holds_its_well_at_the_centre_and_a_tilt_moves_it_downhill() -> None:
+    params = default_params()
+    assert well_bottom_offset(params, 0.0) == pytest.approx(0.0, abs=1e-9)
+    offsets = [well_bottom_offset(params, t) for t in (0.05, 0.1, 0.2, 0.3)]
+    assert all(o > 0.0 for o in offsets)  # towards the lowered side
+    assert offsets == sorted(offsets)
+
+
+def test_the_surface_tuning_feeds_forward_the_surface_s_own_well() -> None:
+    tuning = sheet_tuning("draped", "surface")
+    shift = well_shift_per_rad(default_params())
+    for name, gains in tuning["object_gains"].items():
+        assert gains["well_shift_m_per_rad"] == pytest.approx(shift, abs=0.002), name
+        # the platform's own tilt limit: both sides of a module a full stroke apart
+        assert gains["max_tilt_rad"] == pytest.approx(math.atan(2 * 0.2 / PITCH), abs=1e-4)
+
+
+def test_bad_tilts_are_refused() -> None:
+    with pytest.raises(ConfigError):
+        well_bottom_offset(default_params(), -0.1)
+    with pytest.raises(ConfigError):
+        well_shift_per_rad(default_params(), tilt_rad=0.0)
+
+
+def test_the_static_workspace_of_a_parabolic_module_ends_where_the_full_stroke_puts_its_well() -> (
+    None
+):
+    from mantagrid.surface.well import distance_to_workspace, reachable_well_bottoms
+
+    deep = PARABOLIC.model_copy(update={"interior_sag_m": 0.2})
+    bottoms = reachable_well_bottoms(deep, PITCH, stroke_m=0.2, steps=9)
+    # the steepest plane a stroke of 0.2 m allows on one axis: slope 0.8
+    farthest = 0.8 * PITCH**2 / (8 * 0.2)
+    assert abs(bottoms[:, 0]).max() == pytest.approx(farthest, abs=0.005)
+    assert distance_to_workspace(bottoms, (0.0, 0.0)) == pytest.approx(0.0, abs=1e-9)
+    assert distance_to_workspace(bottoms, (0.2, 0.0)) > 0.2 - farthest - 0.005
