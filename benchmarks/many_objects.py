@@ -16,10 +16,14 @@ simulated time of each way, the speed-up (one after another / parallel, simulate
 the wall times, and the parallel run's outcomes. Usage::
 
     python benchmarks/many_objects.py [--cases 16x16:64,8x8:16,6x6:8,4x4:4] [--seed 0]
-        [--backend surface|fabric] [--handover-blend S]
+        [--backend surface|fabric] [--handover-blend S] [--timeout-excludes-waiting]
 
 ``--handover-blend S`` runs both ways with the bumpless hand-over
 (``closed_loop.handover_blend_s``, off in the shipped tuning; ``docs/results/handover/``).
+``--timeout-excludes-waiting`` runs them with ``timeout_counts_waiting: False``: an
+object's waits for the others (the plan's step barrier, a pass sharing its actuators) do
+not count towards its timeout (a lone object never waits, so only the parallel run
+changes).
 """
 
 from __future__ import annotations
@@ -96,8 +100,15 @@ def main() -> None:
     parser.add_argument(
         "--handover-blend", type=float, default=None, help="bumpless hand-over, seconds"
     )
+    parser.add_argument(
+        "--timeout-excludes-waiting",
+        action="store_true",
+        help="an object's waits for the others do not count towards its timeout",
+    )
     args = parser.parse_args()
     blend = "" if args.handover_blend is None else f", hand-over blend {args.handover_blend:g} s"
+    if args.timeout_excludes_waiting:
+        blend += ", waits not counted towards the timeout"
     print(
         f"backend {args.backend}, seed {args.seed}{blend}; delivered = within {THRESHOLD_M} m "
         "at the end; speed-up = one after another / parallel, in simulated time"
@@ -110,11 +121,13 @@ def main() -> None:
         layout = Layout.from_grid(case.grid)
         tasks = draw(case, args.seed)
         with create_platform(args.backend, layout) as platform:
-            extra = (
+            extra: dict[str, object] = (
                 {}
                 if args.handover_blend is None
                 else {"closed_loop": {"handover_blend_s": args.handover_blend}}
             )
+            if args.timeout_excludes_waiting:
+                extra["timeout_counts_waiting"] = False
             config = platform_reach_config(platform, mode="closed-loop", **extra)
             t0 = time.perf_counter()
             result = run_parallel(platform, tasks, config, seed=args.seed)

@@ -228,3 +228,25 @@ def test_a_replan_gives_up_only_the_objects_whose_target_is_now_blocked() -> Non
     blocked = {e.data["object"]: e.data["blocker"] for e in supervisor.events}
     assert blocked == {"b": "a", "c": "b"}
     assert supervisor.plans[-1].paths["d"][-1] == 6
+
+
+def test_waiting_for_the_others_counts_towards_a_timeout_only_when_asked() -> None:
+    """``b`` passes M4 -> M1 at once, then holds M1 while ``a`` goes round it: with the waits
+    counted, the 12 s timeout ends both; without them ``b`` finishes its positioning and
+    ``a``, which waited for ``b``'s pass, gets its 12 s of its own moving."""
+    sphere = get_object("sphere")
+    tasks = [
+        ObjectTask(with_name(sphere, "a"), LAYOUT.module_center(0), LAYOUT.module_center(2)),
+        ObjectTask(with_name(sphere, "b"), LAYOUT.module_center(4), LAYOUT.module_center(1)),
+    ]
+    outcomes = {}
+    for counts in (True, False):
+        with MockPlatform(LAYOUT, DRAGGY) as platform:
+            config = ReachConfig(timeout_s=12.0, timeout_counts_waiting=counts)
+            result = run_parallel(platform, tasks, config)
+        assert result.plans[0].paths["b"][:2] == [4, 1]
+        outcomes[counts] = result.results
+    assert outcomes[True]["b"].outcome == "timeout"
+    assert outcomes[True]["a"].time_s == pytest.approx(12.1, abs=0.05)
+    assert outcomes[False]["b"].success
+    assert outcomes[False]["a"].time_s > 12.5  # its waits did not count

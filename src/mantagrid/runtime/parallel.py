@@ -122,6 +122,7 @@ class FollowerProgram(ReachProgram):
                 stuck_m=self.dead.stuck_m,
             )
         step = self._holders[module].step(self._xy(), target)
+        self.waited_s += self.period_s
         yield from self._step("hold", step.commands)
 
     def _reach(self) -> Generator[ActuatorRequest, Observation, None]:
@@ -156,6 +157,16 @@ class FollowerProgram(ReachProgram):
             self.deviated = True
             self._event("deviated", f"{self.name} left its target module M{self.target_module}")
             raise _Finished("replans_exhausted")
+
+
+def _episode_budget_s(config: ReachConfig, supervisor: ParallelSupervisor) -> float:
+    """The simulated time after which a multi-object run stops whatever is left (a safety
+    net: every object has its own timeout): four timeouts, or, where waiting does not count
+    towards an object's timeout, one more per step of the plan (each can be a wait)."""
+    if config.timeout_counts_waiting:
+        return config.timeout_s * 4 + 60.0
+    makespan = supervisor.plans[0].makespan if supervisor.plans else 0
+    return config.timeout_s * (4 + makespan) + 60.0
 
 
 @dataclass
@@ -485,7 +496,7 @@ def run_parallel(
         platform,
         programs,
         observation,
-        max_steps=int(math.ceil((config.timeout_s * 4 + 60.0) / platform.control_period_s)),
+        max_steps=int(math.ceil(_episode_budget_s(config, supervisor) / platform.control_period_s)),
         recorders=[*recorders, tally],
         compensator=RestingObjectsCompensation(
             strategy, supervisor, (platform.limits.lower_m, platform.limits.upper_m)

@@ -114,6 +114,12 @@ class ReachConfig(ConfigModel):
     mode: PassMode = "closed-loop"
     direction: PassDirection = "center"
     timeout_s: float = Field(90.0, gt=0.0)
+    timeout_counts_waiting: bool = Field(
+        True,
+        description="multi-object runs: an object's waits for the others (the plan's step "
+        "barrier, a pass that shares its actuators; it holds its module meanwhile) count "
+        "towards its timeout_s; False: only its own passing and positioning do",
+    )
     success: SuccessCriteria = SuccessCriteria()
     centring: CentringConfig = CentringConfig()
     schedule: PassingSchedule | None = Field(

@@ -126,6 +126,9 @@ class ReachProgram:
         self.replans = 0
         self._obs: Observation | None = None
         self._t0: float | None = None
+        self.waited_s = 0.0
+        """Time spent waiting for other objects (a multi-object run's followers); with
+        ``config.timeout_counts_waiting`` False it does not count towards the timeout."""
         self._history: deque[tuple[float, float, float]] = deque(maxlen=3)
         self._routing = False
         """Inside the route-and-pass loop, where an actuator's death plans again."""
@@ -232,7 +235,10 @@ class ReachProgram:
             module = self.layout.module_at(x, y)
             if module is not None and (not self.visited or self.visited[-1] != module):
                 self.visited.append(module)
-        if obs.time_s - self._t0 > self.config.timeout_s:
+        active = obs.time_s - self._t0
+        if not self.config.timeout_counts_waiting:
+            active -= self.waited_s
+        if active > self.config.timeout_s:
             self._event("failed", f"timeout after {self.config.timeout_s:g} s", outcome="timeout")
             raise _Finished("timeout")
         if reroute and self._routing:
