@@ -282,3 +282,16 @@ def test_the_draped_tuning_feeds_forward_the_fitted_sheets_well() -> None:
     for name in CATALOGUE:
         assert config.gains_for(name).well_shift_m_per_rad == pytest.approx(expected, abs=5e-4)
     assert tuned_reach_config("taut").gains_for("sphere").well_shift_m_per_rad == 0.0
+
+
+def test_the_well_curve_feeds_forward_the_tilt_it_gives_for_the_offset() -> None:
+    curve = [(0.1, 0.05), (0.3, 0.2)]
+    layout = Layout(1, 1)
+    controller = PositionController(layout, 0, PositionGains(well_curve=curve, kp=0.0))
+    assert controller.well_feedforward((0.05, -0.2)) == pytest.approx((0.1, -0.3))
+    assert controller.well_feedforward((0.125, 0.0)) == pytest.approx((0.2, 0.0))  # between
+    assert controller.well_feedforward((-0.025, 0.24)) == pytest.approx((-0.05, 0.3))  # beyond
+    with pytest.raises(ValueError, match="well_curve"):
+        PositionGains(well_curve=[(0.1, 0.05), (0.08, 0.1)])
+    with pytest.raises(ValueError, match="well_curve"):
+        PositionGains(well_curve=[(0.1, 0.0)])

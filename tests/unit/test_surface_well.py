@@ -52,6 +52,8 @@ def test_the_surface_tuning_feeds_forward_the_surface_s_own_well() -> None:
         assert gains["well_shift_m_per_rad"] == pytest.approx(shift, abs=0.002), name
         # the platform's own tilt limit: both sides of a module a full stroke apart
         assert gains["max_tilt_rad"] == pytest.approx(math.atan(2 * 0.2 / PITCH), abs=1e-4)
+        for tilt, offset in gains["well_curve"]:
+            assert offset == pytest.approx(well_bottom_offset(default_params(), tilt), abs=1e-3)
 
 
 def test_bad_tilts_are_refused() -> None:

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
-from pydantic import Field
+from pydantic import Field, field_validator
 
 from mantagrid.configuration import ConfigModel
 from mantagrid.errors import ControlError
@@ -64,6 +64,16 @@ class PositionGains(ConfigModel):
         ge=0.0,
         description="slew limit of each tilt angle: a breakaway meets no sudden steep slope",
     )
+    well_curve: list[tuple[float, float]] | None = Field(
+        None,
+        description=(
+            "(tilt rad, well shift m) pairs, both increasing from (0, 0): where set, the "
+            "feedforward is the tilt this curve gives for the target's offset (linear "
+            "between the pairs, the last tilt beyond them) instead of the offset over "
+            "well_shift_m_per_rad: a draped surface's well moves faster than linearly under "
+            "large tilts (mantagrid.surface.well.well_bottom_offset)"
+        ),
+    )
     well_shift_m_per_rad: float = Field(
         0.0,
         ge=0.0,
@@ -73,6 +83,28 @@ class PositionGains(ConfigModel):
             "forward and the PID corrects around it; 0: no well (a taut sheet)"
         ),
     )
+
+    @field_validator("well_curve")
+    @classmethod
+    def _increasing(
+        cls, curve: list[tuple[float, float]] | None
+    ) -> list[tuple[float, float]] | None:
+        if curve is None:
+            return None
+        previous = (0.0, 0.0)
+        for tilt, shift in curve:
+            if not (
+                math.isfinite(tilt)
+                and math.isfinite(shift)
+                and tilt > previous[0]
+                and shift > previous[1]
+            ):
+                raise ValueError(
+                    "well_curve: (tilt, shift) pairs must both increase from (0, 0), "
+                    f"got {tilt!r}, {shift!r} after {previous!r}"
+                )
+            previous = (tilt, shift)
+        return curve
 
 
 # Defaults per object class, tuned on the simulated 2x2 fabric (docs/control.md). Objects that
@@ -264,12 +296,20 @@ class PositionController:
 
     def well_feedforward(self, target_xy: tuple[float, float]) -> tuple[float, float]:
         """The PID's output (before the sign flip) that puts a draped well's bottom under the
-        target: its offset from the module's centre over ``well_shift_m_per_rad``."""
+        target: the tilt of ``well_curve`` for its offset from the module's centre, or the
+        offset over ``well_shift_m_per_rad``."""
+        cx, cy = self.layout.module_center(self.module)
+        offsets = (float(target_xy[0]) - cx, float(target_xy[1]) - cy)
+        curve = self.gains.well_curve
+        if curve:
+            tilts = [0.0] + [t for t, _ in curve]
+            shifts = [0.0] + [d for _, d in curve]
+            ax, ay = (math.copysign(float(np.interp(abs(d), shifts, tilts)), d) for d in offsets)
+            return (ax, ay)
         shift = self.gains.well_shift_m_per_rad
         if shift <= 0.0 or not math.isfinite(shift):
             return (0.0, 0.0)
-        cx, cy = self.layout.module_center(self.module)
-        return ((float(target_xy[0]) - cx) / shift, (float(target_xy[1]) - cy) / shift)
+        return (offsets[0] / shift, offsets[1] / shift)
 
     def plane_commands(self, theta_zx: float, theta_zy: float) -> NDArray[np.float64]:
         """The corners' commands for a tilt: the paper's plane (eq. 3), or with a dead

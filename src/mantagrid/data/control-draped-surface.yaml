@@ -14,8 +14,16 @@ tuning:
     #   the two equal);
     # - dither_m 0.006 (0.002): the paper's alpha; the surface's dents (rolling and static
     #   friction fitted to the fabric's) hold an object on slopes up to ~15 deg, and a
-    #   larger dither shakes it free.
-    sphere: &surface {max_tilt_rad: 0.6747, well_shift_m_per_rad: 0.466, dither_m: 0.006}
+    #   larger dither shakes it free;
+    # - well_curve: the same well under larger tilts, where it moves faster than linearly
+    #   (mantagrid.surface.well.well_bottom_offset(default_params(), tilt) at 0.05 .. 0.4
+    #   rad; a test keeps the two equal): the linear feedforward put the well past the edge
+    #   for targets 0.18-0.2 m off centre and lost 4 of 100 objects; the curve loses none.
+    sphere: &surface
+      max_tilt_rad: 0.6747
+      well_shift_m_per_rad: 0.466
+      dither_m: 0.006
+      well_curve: [[0.05, 0.0234], [0.1, 0.0471], [0.15, 0.0718], [0.2, 0.098], [0.25, 0.1263], [0.3, 0.158], [0.35, 0.1947], [0.4, 0.2392]]
     apple: *surface
     egg: *surface
     cylinder: *surface

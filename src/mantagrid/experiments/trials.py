@@ -14,6 +14,7 @@ from mantagrid.layout import Layout
 from mantagrid.platform.base import Platform
 
 if TYPE_CHECKING:
+    from mantagrid.experiments.options import ExperimentOptions
     from mantagrid.runtime.reach_config import ReachConfig
 
 
@@ -81,6 +82,21 @@ def on_backend(
     return [
         Trial(t.key, t.params, t.seed, _joined(t.definition, tuning_digest(t.params))) for t in out
     ]
+
+
+def on_options_backend(
+    trials: list[Trial], options: ExperimentOptions, *, tuned: bool = False
+) -> list[Trial]:
+    """:func:`on_backend` with the backend, sheet, fabric config and backend tuning that an
+    experiment run's ``options`` ask for."""
+    return on_backend(
+        trials,
+        options.backend,
+        options.fabric,
+        options.fabric_config,
+        tuned=tuned,
+        backend_tuning=options.backend_tuning,
+    )
 
 
 def _on_backend(

@@ -14,7 +14,7 @@ from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.tables import mean, write_table
 from mantagrid.experiments.trials import (
     Trial,
-    on_backend,
+    on_options_backend,
     trial_backend,
     trial_backend_options,
     trial_reach_config,
@@ -49,7 +49,7 @@ class Directional:
         objects = ("sphere",) if options.quick else OBJECTS
         mode = options.mode or "timed"
         cycles = 1 if options.quick else CYCLES
-        return on_backend(
+        return on_options_backend(
             [
                 Trial(
                     f"{mode}-{obj}-{d}",
@@ -61,11 +61,8 @@ class Directional:
                 for obj in objects
                 for d in DIRECTIONS
             ],
-            options.backend,
-            options.fabric,
-            options.fabric_config,
+            options,
             tuned=True,
-            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

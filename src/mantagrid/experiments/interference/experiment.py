@@ -34,7 +34,7 @@ from mantagrid.experiments.interference.trial import run_trial
 from mantagrid.experiments.options import ExperimentOptions
 from mantagrid.experiments.protocol import ExperimentReport, ReportContext, experiment_command
 from mantagrid.experiments.tables import write_table
-from mantagrid.experiments.trials import Trial, on_backend
+from mantagrid.experiments.trials import Trial, on_options_backend
 
 
 class Interference:
@@ -77,7 +77,7 @@ class Interference:
                                 definition(scenario, STRATEGY_CHOICES[label]),
                             )
                         )
-        return on_backend(out, options.backend, options.fabric, options.fabric_config)
+        return on_options_backend(out, options)
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         return run_trial(trial, runs_dir)

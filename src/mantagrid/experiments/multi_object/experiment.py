@@ -12,7 +12,7 @@ from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.tables import write_table
 from mantagrid.experiments.trials import (
     Trial,
-    on_backend,
+    on_options_backend,
     trial_platform,
     trial_reach_config,
 )
@@ -72,7 +72,7 @@ class MultiObject:
         if options.grid:
             cases = tuple(c for c in CASES if c.startswith(options.grid))
         mode = options.mode or "closed-loop"
-        return on_backend(
+        return on_options_backend(
             [
                 Trial(
                     f"{case}-{mode}" + (f"-s{seed}" if seed else ""),
@@ -82,11 +82,8 @@ class MultiObject:
                 for case in cases
                 for seed in range(1 if options.quick else SEEDS.get(case, 1))
             ],
-            options.backend,
-            options.fabric,
-            options.fabric_config,
+            options,
             tuned=True,
-            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

@@ -16,7 +16,7 @@ from mantagrid.experiments.reference import paper_reference
 from mantagrid.experiments.tables import mean, write_table
 from mantagrid.experiments.trials import (
     Trial,
-    on_backend,
+    on_options_backend,
     trial_backend,
     trial_backend_options,
     trial_reach_config,
@@ -41,7 +41,7 @@ class Passing:
         n = min(n, options.repeats or n)
         mode = options.mode or "timed"
         grid = options.grid or "2x2"
-        return on_backend(
+        return on_options_backend(
             [
                 Trial(
                     f"{grid}-{mode}-{obj}-{k}", {"grid": grid, "mode": mode, "object": obj}, seed=k
@@ -49,11 +49,8 @@ class Passing:
                 for obj in objects
                 for k in range(n)
             ],
-            options.backend,
-            options.fabric,
-            options.fabric_config,
+            options,
             tuned=True,
-            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

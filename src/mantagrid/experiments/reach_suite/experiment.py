@@ -15,7 +15,7 @@ from mantagrid.experiments.tables import write_table
 from mantagrid.experiments.trials import (
     Trial,
     config_digest,
-    on_backend,
+    on_options_backend,
     trial_backend,
     trial_backend_options,
     trial_reach_config,
@@ -75,13 +75,10 @@ class ReachSuite:
             params = {**asdict(task), "object": task.object_label, "hops": task.hops, "mode": mode}
             key = f"t{task.index:03d}-{task.grid}-{task.object_label}-{mode}"
             out.append(Trial(key, params, task.index, config_digest(params)))
-        return on_backend(
+        return on_options_backend(
             out,
-            options.backend,
-            options.fabric,
-            options.fabric_config,
+            options,
             tuned=True,
-            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:

@@ -13,7 +13,7 @@ from mantagrid.experiments.options import ExperimentOptions
 from mantagrid.experiments.protocol import ExperimentReport, ReportContext, experiment_command
 from mantagrid.experiments.schedules.ladder import RUNGS, derive, ladder
 from mantagrid.experiments.tables import markdown_table, write_table
-from mantagrid.experiments.trials import Trial, on_backend, trial_platform
+from mantagrid.experiments.trials import Trial, on_options_backend, trial_platform
 from mantagrid.layout import Layout
 from mantagrid.objects import resolve_object
 from mantagrid.platform.base import PlacedObject, Scene
@@ -62,7 +62,7 @@ class PassingSchedules:
             for dst in edges
             for seed in range(starts)
         ]
-        return on_backend(trials, options.backend, options.fabric, options.fabric_config)
+        return on_options_backend(trials, options)
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
         layout = Layout.from_grid(str(trial.params["grid"]))

@@ -13,7 +13,7 @@ from mantagrid.experiments.tables import mean, write_table
 from mantagrid.experiments.target_reaching.figure import target_reaching_figure
 from mantagrid.experiments.trials import (
     Trial,
-    on_backend,
+    on_options_backend,
     trial_backend,
     trial_backend_options,
     trial_reach_config,
@@ -99,13 +99,10 @@ class TargetReaching:
             for mode in modes
             for obj in objects
         ]
-        return on_backend(
+        return on_options_backend(
             out,
-            options.backend,
-            options.fabric,
-            options.fabric_config,
+            options,
             tuned=True,
-            backend_tuning=options.backend_tuning,
         )
 
     def run_trial(self, trial: Trial, runs_dir: Path) -> dict[str, Any]:
