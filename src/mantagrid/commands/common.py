@@ -107,6 +107,14 @@ FabricConfigOption = Annotated[
     Path | None,
     typer.Option("--fabric-config", help="a fabric config YAML (e.g. a calibration) to run on"),
 ]
+SheetTuningOption = Annotated[
+    bool,
+    typer.Option(
+        "--sheet-tuning",
+        help="run under the sheet's control tuning alone, without the backend's own over it "
+        "(the surface's): to compare the two backends under one controller",
+    ),
+]
 
 ExecutorOption = Annotated[
     str,

@@ -12,6 +12,7 @@ from mantagrid.commands.common import (
     ExecutorOption,
     FabricConfigOption,
     SheetOption,
+    SheetTuningOption,
 )
 from mantagrid.commands.view import (
     HostOption,
@@ -63,14 +64,7 @@ def register(app: typer.Typer) -> None:
         repeats: Annotated[
             int | None, typer.Option("--repeats", help="at most this many seeds per trial")
         ] = None,
-        sheet_tuning: Annotated[
-            bool,
-            typer.Option(
-                "--sheet-tuning",
-                help="run under the sheet's control tuning alone, without the backend's own "
-                "over it (the surface's): to compare the two backends under one controller",
-            ),
-        ] = False,
+        sheet_tuning: SheetTuningOption = False,
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
         trial: Annotated[
             str | None,

@@ -148,20 +148,22 @@ class ReachConfig(ConfigModel):
         of its kind: ``objects.kindred_name``), the code's default for its name."""
         if self.gains is not None:
             return self.gains
-        for name in _lookup_names(obj):
+        names = _lookup_names(obj)
+        for name in names:
             if name in self.object_gains:
                 return self.object_gains[name]
-        return default_gains_for(_lookup_names(obj)[0])
+        return default_gains_for(names[0])
 
     def schedule_for(self, obj: ObjectSpec | str) -> PassingSchedule:
         """The first timed schedule an object gets: ``schedule``, ``schedules`` (by name,
         then by kind, as :meth:`gains_for`), the code's default for its name."""
         if self.schedule is not None:
             return self.schedule
-        for name in _lookup_names(obj):
+        names = _lookup_names(obj)
+        for name in names:
             if name in self.schedules:
                 return self.schedules[name]
-        return timed_schedule_for(_lookup_names(obj)[0])
+        return timed_schedule_for(names[0])
 
     @property
     def threshold_m(self) -> float:

@@ -25,9 +25,10 @@ from mantagrid.events import Event
 from mantagrid.objects import ObjectSpec, with_name
 from mantagrid.platform.base import Observation, PlacedObject, Platform, Scene
 from mantagrid.runtime.loop import run_episode
-from mantagrid.runtime.parallel import ObjectTask, ParallelSupervisor, RestingObjectsCompensation
+from mantagrid.runtime.parallel import ObjectTask, ParallelSupervisor
 from mantagrid.runtime.programs import GeneratorProgram, ProgramGenerator, request
 from mantagrid.runtime.reach_config import ReachConfig
+from mantagrid.runtime.resting_compensation import RestingObjectsCompensation
 from mantagrid.viewer.live import LiveViewer
 from mantagrid.viewer.page_commands import AddCommand, CompensationCommand, TargetCommand
 
