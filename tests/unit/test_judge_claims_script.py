@@ -3,6 +3,7 @@ its own), and their rows are judged together."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
@@ -34,5 +35,11 @@ def test_the_3x3_case_is_judged_from_its_own_folder(
     rows = [r for f in folders for r in script._rows(f, "multi-object")]
     verdicts = {r.claim.statement: r for r in script.judge_all({"multi-object": rows})}
     three = next(r for s, r in verdicts.items() if "3x3 in simulation" in s)
-    assert "1 of 4 runs" in three.judgement.ours  # the stored rows: seed 0 only
-    assert three.verdict_text == "does not hold"
+    # the folder's own rows, counted here: the runs in which every object reached
+    stored = [
+        json.loads(p.read_text()) for p in (RESULTS / "multi-object-3x3" / "rows").glob("*.json")
+    ]
+    assert len(stored) == 4
+    every = sum(row["reached"] == row["objects"] for row in stored)
+    assert f"{every} of 4 runs" in three.judgement.ours
+    assert three.verdict_text == ("holds" if every == 4 else "does not hold")
