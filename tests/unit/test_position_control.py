@@ -295,3 +295,32 @@ def test_the_well_curve_feeds_forward_the_tilt_it_gives_for_the_offset() -> None
         PositionGains(well_curve=[(0.1, 0.05), (0.08, 0.1)])
     with pytest.raises(ValueError, match="well_curve"):
         PositionGains(well_curve=[(0.1, 0.0)])
+
+
+def test_the_twist_lowers_the_target_s_diagonal_and_raises_the_other() -> None:
+    curve = [(0.1, 0.0), (0.2, 0.1)]
+    layout = Layout(1, 1)
+    controller = PositionController(layout, 0, PositionGains(twist_curve=curve, dither_m=0.0))
+    assert controller.twist_feedforward((0.05, 0.15)) == 0.0  # nearer the centre on one axis
+    assert controller.twist_feedforward((0.15, 0.18)) == pytest.approx(0.05)  # the smaller
+    assert controller.twist_feedforward((-0.15, 0.16)) == pytest.approx(-0.05)
+    assert controller.twist_feedforward((0.24, -0.24)) == pytest.approx(-0.1)  # beyond
+    flat = controller.plane_commands(0.0, 0.0, 0.05)
+    signs = [math.copysign(1.0, x * y) for x, y in controller.corners_xy]
+    # the (+, +) and (-, -) corners down by the twist, the other two up: the mean unchanged
+    assert list(flat) == pytest.approx([-0.05 * s for s in signs])
+    assert sum(flat) == pytest.approx(0.0)
+    step = controller.step((0.15, 0.18), (0.15, 0.18))  # at the target: the plane level
+    assert step.twist_m == pytest.approx(0.05)
+    corner = max(range(4), key=lambda i: controller.corners_xy[i][0] + controller.corners_xy[i][1])
+    assert step.commands[controller.actuators[corner]] == pytest.approx(-0.05)
+    assert PositionController(layout, 0).twist_feedforward((0.2, 0.2)) == 0.0  # no curve
+
+
+def test_a_twist_curve_must_start_at_the_plane_s_reach_and_increase() -> None:
+    with pytest.raises(ValueError, match="twist_curve"):
+        PositionGains(twist_curve=[(0.1, 0.05)])
+    with pytest.raises(ValueError, match="twist_curve"):
+        PositionGains(twist_curve=[(0.1, 0.0), (0.09, 0.05)])
+    with pytest.raises(ValueError, match="twist_curve"):
+        PositionGains(twist_curve=[(0.1, 0.0), (0.2, 0.0)])

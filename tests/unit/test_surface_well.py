@@ -9,7 +9,7 @@ import pytest
 
 from mantagrid.errors import ConfigError
 from mantagrid.runtime.tuning import sheet_tuning
-from mantagrid.surface.params import default_params
+from mantagrid.surface.params import SurfaceParams, default_params
 from mantagrid.surface.well import well_bottom_offset, well_shift_per_rad
 
 PITCH = 0.5
@@ -75,3 +75,58 @@ def test_the_static_workspace_of_a_parabolic_module_ends_where_the_full_stroke_p
     assert abs(bottoms[:, 0]).max() == pytest.approx(farthest, abs=0.005)
     assert distance_to_workspace(bottoms, (0.0, 0.0)) == pytest.approx(0.0, abs=1e-9)
     assert distance_to_workspace(bottoms, (0.2, 0.0)) > 0.2 - farthest - 0.005
+
+
+def test_a_twist_alone_keeps_the_well_at_the_centre_and_with_a_tilt_draws_it_to_the_corner() -> (
+    None
+):
+    from mantagrid.surface.well import diagonal_well_bottom
+
+    params = default_params()
+    # the twist lowers both corners of a diagonal alike: by symmetry the well stays put
+    assert diagonal_well_bottom(params, 0.0, 0.1) == pytest.approx(0.0, abs=1e-6)
+    # the plane tilted towards (+, +) moves it that way; the twist moves it further
+    offsets = [diagonal_well_bottom(params, 0.4, t) for t in (0.0, 0.05, 0.1, 0.15)]
+    assert offsets[0] > 0.05
+    assert offsets == sorted(offsets) and offsets[-1] > offsets[0] + 0.03
+    # with no twist the diagonal's lowest point is the plane's
+    plane_alone = _lowest_point_of_the_module(params, 0.4)
+    assert offsets[0] == pytest.approx(plane_alone, abs=0.003)
+
+
+def _lowest_point_of_the_module(params: SurfaceParams, tilt: float) -> float:
+    """The lowest point of the whole module (a 2-D search, not the diagonal's) under the
+    plane tilted by ``tilt`` about both axes, its mean offset along the two axes."""
+    import numpy as np
+
+    from mantagrid.layout import Layout
+    from mantagrid.surface.shape import SurfaceShape
+
+    layout = Layout(1, 1, pitch_m=PITCH)
+    corners = layout.actuator_positions
+    heights = np.clip(-math.tan(tilt) * (corners[:, 0] + corners[:, 1]), -0.2, 0.2)
+    xs = np.linspace(-0.25, 0.25, 501)
+    z = np.asarray(SurfaceShape(layout, params).sample(xs, xs, heights))
+    row, col = np.unravel_index(int(np.nanargmin(z)), z.shape)
+    return float(xs[col] + xs[row]) / 2
+
+
+def test_the_surface_tuning_twists_as_the_surface_s_diagonal_well_says() -> None:
+    from mantagrid.surface.well import diagonal_well_bottom
+
+    tuning = sheet_tuning("draped", "surface")
+    for name, gains in tuning["object_gains"].items():
+        curve = gains["twist_curve"]
+        assert curve[0][1] == 0.0, name
+        for offset, twist in curve:
+            expected = diagonal_well_bottom(default_params(), gains["max_tilt_rad"], twist)
+            assert offset == pytest.approx(expected, abs=1e-3), name
+
+
+def test_bad_twists_are_refused() -> None:
+    from mantagrid.surface.well import diagonal_well_bottom, twist_curve
+
+    with pytest.raises(ConfigError, match="twist"):
+        diagonal_well_bottom(default_params(), 0.2, -0.01)
+    with pytest.raises(ConfigError, match="twists"):
+        twist_curve(default_params(), 0.2, (0.1, 0.05))

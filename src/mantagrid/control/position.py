@@ -30,6 +30,7 @@ Control-engineering details the paper does not spell out:
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -74,6 +75,17 @@ class PositionGains(ConfigModel):
             "large tilts (mantagrid.surface.well.well_bottom_offset)"
         ),
     )
+    twist_curve: list[tuple[float, float]] | None = Field(
+        None,
+        description=(
+            "(offset m, twist m) pairs, offsets increasing, twists increasing from 0 at the "
+            "first: where set and the target lies at least the first offset from the "
+            "module's centre on both axes, the two corners of the target's diagonal are "
+            "lowered and the other two raised by the twist this curve gives for the smaller "
+            "offset (linear between the pairs, the last twist beyond them): no plane puts a "
+            "draped well near a corner (mantagrid.surface.well.twist_curve)"
+        ),
+    )
     well_shift_m_per_rad: float = Field(
         0.0,
         ge=0.0,
@@ -104,6 +116,23 @@ class PositionGains(ConfigModel):
                     f"got {tilt!r}, {shift!r} after {previous!r}"
                 )
             previous = (tilt, shift)
+        return curve
+
+    @field_validator("twist_curve")
+    @classmethod
+    def _twist_increasing(
+        cls, curve: list[tuple[float, float]] | None
+    ) -> list[tuple[float, float]] | None:
+        if curve is None:
+            return None
+        if not curve or curve[0][1] != 0.0:
+            raise ValueError("twist_curve: its first pair must have twist 0 (the plane's reach)")
+        for (offset, twist), (next_offset, next_twist) in itertools.pairwise(curve):
+            if not (next_offset > offset >= 0.0 and next_twist > twist):
+                raise ValueError(
+                    "twist_curve: (offset, twist) pairs must both increase, got "
+                    f"{(next_offset, next_twist)!r} after {(offset, twist)!r}"
+                )
         return curve
 
 
@@ -191,6 +220,8 @@ class PositionStep:
     theta_zy: float
     error_xy: tuple[float, float]
     saturated: bool
+    twist_m: float = 0.0
+    """The twist added to the plane (signed: positive lowers the (+, +) diagonal)."""
 
 
 @dataclass
@@ -224,6 +255,8 @@ class PositionController:
         self.corners_xy = np.array(
             [(x - cx, y - cy) for x, y in (self.layout.actuator_xy(a) for a in self.actuators)]
         )
+        xy = self.corners_xy
+        self._twist_signs = np.sign(xy[:, 0] * xy[:, 1])
         self._rng = np.random.default_rng(self.seed)
         self._axes = (_AxisState(), _AxisState())
         dead = [i for i, a in enumerate(self.actuators) if a in self.stuck_m]
@@ -311,10 +344,31 @@ class PositionController:
             return (0.0, 0.0)
         return (offsets[0] / shift, offsets[1] / shift)
 
-    def plane_commands(self, theta_zx: float, theta_zy: float) -> NDArray[np.float64]:
-        """The corners' commands for a tilt: the paper's plane (eq. 3), or with a dead
-        corner the plane of the same normal through that corner's stuck height."""
+    def twist_feedforward(self, target_xy: tuple[float, float]) -> float:
+        """The twist for a target (metres, signed: positive lowers the corners on the
+        diagonal through (+, +) and raises the others): ``twist_curve``'s for the smaller of
+        the target's two offsets from the centre, towards the target's corner; 0 without a
+        curve or for a target nearer the centre than the curve's first offset."""
+        curve = self.gains.twist_curve
+        if not curve:
+            return 0.0
+        cx, cy = self.layout.module_center(self.module)
+        ox, oy = float(target_xy[0]) - cx, float(target_xy[1]) - cy
+        reach = min(abs(ox), abs(oy))
+        if reach <= curve[0][0]:
+            return 0.0
+        twist = float(np.interp(reach, [o for o, _ in curve], [t for _, t in curve]))
+        return math.copysign(twist, ox * oy)
+
+    def plane_commands(
+        self, theta_zx: float, theta_zy: float, twist_m: float = 0.0
+    ) -> NDArray[np.float64]:
+        """The corners' commands for a tilt: the paper's plane (eq. 3) plus ``twist_m``
+        (:meth:`twist_feedforward`), or with a dead corner the same shape through that
+        corner's stuck height."""
         raw = tilt_commands(theta_zx, theta_zy, self.corners_xy, self.z0_m)
+        if twist_m:
+            raw = raw - twist_m * self._twist_signs
         if self._dead_corner is not None:
             raw = raw + (self.stuck_m[self.actuators[self._dead_corner]] - raw[self._dead_corner])
         return raw
@@ -324,7 +378,8 @@ class PositionController:
     ) -> PositionStep:
         """One control step: PID → tilt → plane → dithered, clipped commands."""
         theta_zx, theta_zy, saturated = self.tilt(position_xy, target_xy)
-        raw = self.plane_commands(theta_zx, theta_zy)
+        twist = self.twist_feedforward(target_xy)
+        raw = self.plane_commands(theta_zx, theta_zy, twist)
         noise = self.gains.dither_m * self._rng.uniform(-1.0, 1.0, size=raw.shape)
         low, high = self.stroke_m
         commands = np.clip(raw + noise, low, high)
@@ -339,4 +394,5 @@ class PositionController:
                 float(target_xy[1]) - float(position_xy[1]),
             ),
             saturated=saturated,
+            twist_m=twist,
         )

@@ -35,14 +35,20 @@ def well_bottom_offset(params: SurfaceParams, tilt_rad: float, pitch_m: float = 
     heights = math.tan(tilt_rad) * corners_x  # the +x side up, the -x side down
     xs = np.linspace(-0.5 * pitch_m, 0.5 * pitch_m, SAMPLES)
     z = np.asarray(shape.sample(xs, np.zeros(1), heights)).reshape(-1)
+    return -_lowest(xs, z)
+
+
+def _lowest(positions: np.ndarray, z: np.ndarray) -> float:
+    """The position of the lowest of ``z`` (sampled at the evenly spaced ``positions``),
+    refined to the vertex of the parabola through it and its two neighbours."""
     i = int(np.nanargmin(z))
-    x_min = float(xs[i])
-    if 0 < i < SAMPLES - 1:  # the vertex of the parabola through the three lowest samples
+    lowest = float(positions[i])
+    if 0 < i < len(positions) - 1:
         left, mid, right = z[i - 1], z[i], z[i + 1]
         curvature = left - 2.0 * mid + right
         if curvature > 0.0:
-            x_min += 0.5 * (left - right) / curvature * float(xs[1] - xs[0])
-    return float(-x_min)
+            lowest += 0.5 * (left - right) / curvature * float(positions[1] - positions[0])
+    return lowest
 
 
 def well_shift_per_rad(
@@ -53,6 +59,59 @@ def well_shift_per_rad(
     if not tilt_rad > 0.0:
         raise ConfigError(f"tilt {tilt_rad!r} rad must be positive")
     return well_bottom_offset(params, tilt_rad, pitch_m) / tilt_rad
+
+
+def twist_signs(corners_xy: np.ndarray) -> np.ndarray:
+    """The twist's direction at each corner (module frame): ``sign(x y)``, +1 on the
+    diagonal through (+, +) and (−, −), −1 on the other."""
+    xy = np.asarray(corners_xy, dtype=float).reshape(-1, 2)
+    return np.asarray(np.sign(xy[:, 0] * xy[:, 1]), dtype=np.float64)
+
+
+def diagonal_well_bottom(
+    params: SurfaceParams,
+    tilt_rad: float,
+    twist_m: float,
+    pitch_m: float = 0.5,
+    stroke_m: float = 0.2,
+) -> float:
+    """How far along each axis (m) the lowest point of a module's diagonal lies from the
+    centre towards the (+, +) corner when the module's plane is tilted by ``tilt_rad`` about
+    both axes (the plane of eq. 3 falling towards that corner) and twisted by ``twist_m``
+    (the corners of that diagonal lowered by it, the other two raised), every command
+    clipped to ``±stroke_m``."""
+    if not (math.isfinite(tilt_rad) and 0.0 <= tilt_rad < math.pi / 2):
+        raise ConfigError(f"tilt {tilt_rad!r} rad must be in [0, pi/2)")
+    if not (math.isfinite(twist_m) and twist_m >= 0.0):
+        raise ConfigError(f"twist {twist_m!r} m must be at least 0")
+    layout = Layout(1, 1, pitch_m=pitch_m)
+    shape = SurfaceShape(layout, params)
+    corners = layout.actuator_positions
+    slope = math.tan(tilt_rad)
+    plane = -slope * (corners[:, 0] + corners[:, 1])  # the (+, +) corner lowest
+    heights = np.clip(plane - twist_m * twist_signs(corners), -stroke_m, stroke_m)
+    along = np.linspace(-0.5 * pitch_m, 0.5 * pitch_m, SAMPLES)
+    z, on_sheet = shape.height(along, along, heights)
+    return _lowest(along, np.where(on_sheet, np.asarray(z, dtype=float), np.nan))
+
+
+def twist_curve(
+    params: SurfaceParams,
+    tilt_rad: float,
+    twists_m: tuple[float, ...],
+    pitch_m: float = 0.5,
+    stroke_m: float = 0.2,
+) -> list[tuple[float, float]]:
+    """``(offset m, twist m)`` pairs: under the tilt ``tilt_rad`` on both axes (the
+    steepest the controller commands), the twist that puts the diagonal's lowest point
+    ``offset`` along each axis from the centre; the first pair is the plane's own reach
+    (twist 0). ``twists_m``: increasing, positive."""
+    if any(b <= a for a, b in zip((0.0, *twists_m), twists_m, strict=False)):
+        raise ConfigError(f"twists {twists_m!r} must be positive and increasing")
+    return [
+        (float(diagonal_well_bottom(params, tilt_rad, t, pitch_m, stroke_m)), float(t))
+        for t in (0.0, *twists_m)
+    ]
 
 
 def reachable_well_bottoms(
