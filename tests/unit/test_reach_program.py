@@ -13,7 +13,7 @@ from mantagrid.planning import ManhattanRouter
 from mantagrid.platform.mock import MockConfig, MockPlatform
 from mantagrid.platform.tracking import TrackerConfig
 from mantagrid.recording import MemoryRecorder
-from mantagrid.runtime.reach import ReachConfig, ReachProgram, ReachTask, run_reach
+from mantagrid.runtime.reach import ReachConfig, ReachProgram, ReachResult, ReachTask, run_reach
 
 LAYOUT = Layout(2, 2)
 # a rigid surface with enough drag that a timed pass stops in the next module
@@ -113,3 +113,36 @@ def test_a_bumpless_hand_over_blends_the_pass_into_the_brake() -> None:
     assert blended_outcome == "reached"
     # at once: the pass's slope gives way to the brake's commands in one period
     assert at_once[0] > 2 * max(blended[:3])
+
+
+def _single_module_reach(**config: object) -> tuple[ReachResult, list[str]]:
+    layout = Layout(1, 1)
+    task = ReachTask(get_object("sphere"), (0.0, 0.0), (0.12, -0.1))
+    memory = MemoryRecorder()
+    with MockPlatform(layout, DRAGGY) as platform:
+        result = run_reach(
+            platform,
+            task,
+            ReachConfig.model_validate({"success": {"threshold_m": 0.05}, **config}),
+            recorders=[memory],
+        )
+    return result, [e.data.get("phase", "") for _, e in memory.events if e.kind == "phase"]
+
+
+def test_refining_goes_on_towards_the_aim_after_the_object_has_settled() -> None:
+    plain, plain_phases = _single_module_reach()
+    refined, phases = _single_module_reach(refine={"aim_m": 0.01, "max_time_s": 20.0})
+    assert plain.success and refined.success
+    assert "refine" not in plain_phases and "refine" in phases
+    plain_error = plain.final_error_m
+    refined_error = refined.final_error_m
+    assert plain_error > 0.01  # the success radius alone stops short of the aim here
+    assert refined_error < plain_error and refined_error < 0.05
+    assert refined.time_s > plain.time_s
+
+
+def test_refining_for_no_time_ends_where_the_object_settled() -> None:
+    plain, _ = _single_module_reach()
+    refined, phases = _single_module_reach(refine={"aim_m": 0.01, "max_time_s": 0.0})
+    assert "refine" in phases
+    assert refined.final_error_m == pytest.approx(plain.final_error_m, abs=0.005)

@@ -27,6 +27,7 @@ PHASE_ROLES: Mapping[str, Role] = {
     "catch": "passing",
     "position": "positioning",
     "centre": "positioning",
+    "refine": "positioning",
     "settle": "hold",
     "hold": "hold",
     "compensation": "compensation",

@@ -47,6 +47,27 @@ class SuccessCriteria(ConfigModel):
     settle_time_s: float = Field(1.0, gt=0.0, description="for this long")
 
 
+class RefineConfig(ConfigModel):
+    """After an object has settled within the success radius, keep positioning it towards a
+    tighter aim for a bounded time: the success radius decides success, this the final
+    error. The task ends as soon as the object is slower than ``settle_speed_mps`` within
+    ``aim_m`` for ``settle_time_s``, once ``max_time_s`` have passed (never past the
+    task's timeout: a settled object is never turned into a timeout), or once the object is
+    about to drift ``slack_m`` further from its target than it settled, or to within
+    ``slack_m`` of the success radius."""
+
+    aim_m: float | None = Field(
+        None, gt=0.0, le=1.0, description="the tighter radius; None: end at success"
+    )
+    max_time_s: float = Field(5.0, ge=0.0, description="at most this long after success")
+    slack_m: float = Field(
+        0.005,
+        ge=0.0,
+        description="refining stops once the object would be this much further from the "
+        "target than it settled, or within this of the success radius",
+    )
+
+
 class CentringConfig(ConfigModel):
     """Position control to the module centre before each pass, so that every pass starts
     where the schedules were measured."""
@@ -121,6 +142,7 @@ class ReachConfig(ConfigModel):
         "towards its timeout_s; False: only its own passing and positioning do",
     )
     success: SuccessCriteria = SuccessCriteria()
+    refine: RefineConfig = RefineConfig()
     centring: CentringConfig = CentringConfig()
     schedule: PassingSchedule | None = Field(
         None, description="timed schedule of the first attempt (default: the object's)"
