@@ -7,7 +7,7 @@ one; ``mantagrid.experiments.reach_suite``) and prints its tables; the rows, tab
 folders go to ``--out`` (resumable: run it again to finish a stopped suite). Usage::
 
     python benchmarks/reach_suite.py [--backend surface|fabric] [--tasks 100] [--grid RxC]
-        [--mode closed-loop|timed] [--jobs 2] [--out runs/reach-suite-<backend>]
+        [--mode closed-loop|timed] [--jobs 2] [--seed S] [--out runs/reach-suite-<backend>]
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ def main() -> None:
     parser.add_argument("--grid", default=None)
     parser.add_argument("--mode", default="closed-loop", choices=("closed-loop", "timed"))
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=None, help="draw seed (default the suite's)")
     parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args()
     out = args.out or Path(f"runs/reach-suite-{args.backend}")
@@ -37,6 +38,7 @@ def main() -> None:
         mode=args.mode,
         jobs=args.jobs,
         out_dir=out,
+        draw_seed=args.seed,
     )
     report = run_experiment(get_experiment("reach-suite"), options)
     print(report.table_markdown)

@@ -65,6 +65,13 @@ def register(app: typer.Typer) -> None:
             int | None, typer.Option("--repeats", help="at most this many seeds per trial")
         ] = None,
         sheet_tuning: SheetTuningOption = False,
+        draw_seed: Annotated[
+            int | None,
+            typer.Option(
+                "--draw-seed",
+                help="reach-suite: draw the tasks from this seed instead of the suite's own",
+            ),
+        ] = None,
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
         trial: Annotated[
             str | None,
@@ -104,6 +111,7 @@ def register(app: typer.Typer) -> None:
             fabric_config=fabric_config,
             repeats=repeats,
             backend_tuning=not sheet_tuning,
+            draw_seed=draw_seed,
             executor=where.kind,
             address=where.address,
         )

@@ -50,6 +50,12 @@ class ExperimentOptions(ConfigModel):
         description="run the backend's own control tuning over the sheet's (the surface's, "
         "runtime.tuning.BACKEND_TUNINGS); False (--sheet-tuning): the sheet's alone",
     )
+    draw_seed: int | None = Field(
+        None,
+        ge=0,
+        description="the reach suite: draw its tasks from this seed instead of its fixed one "
+        "(a held-out draw to check a tuning on)",
+    )
     surface_config: Path | None = Field(
         None,
         description="surface validation only: a surface parameter file (YAML) for the surface "

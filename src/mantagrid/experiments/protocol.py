@@ -72,4 +72,6 @@ def experiment_command(name: str, options: ExperimentOptions) -> str:
         parts.append(f"--fabric {options.fabric}")
     if not options.backend_tuning:
         parts.append("--sheet-tuning")
+    if options.draw_seed is not None:
+        parts.append(f"--draw-seed {options.draw_seed}")
     return " ".join(parts)

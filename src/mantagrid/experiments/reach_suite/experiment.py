@@ -57,7 +57,12 @@ def suite_tasks(options: ExperimentOptions) -> list[SuiteTask]:
     ``--grid`` only if one is given."""
     n = options.repeats or (QUICK_TASKS if options.quick else TASKS)
     grids = (options.grid,) if options.grid else GRIDS
-    return draw_tasks(n, SUITE_SEED, grids)
+    return draw_tasks(n, draw_seed(options), grids)
+
+
+def draw_seed(options: ExperimentOptions) -> int:
+    """The seed the run's tasks are drawn from: ``--draw-seed``, or the suite's own."""
+    return SUITE_SEED if options.draw_seed is None else options.draw_seed
 
 
 class ReachSuite:
@@ -109,6 +114,7 @@ class ReachSuite:
 
     def report(self, rows: list[dict[str, Any]], context: ReportContext) -> ExperimentReport:
         out, command = context.out_dir, context.command
+        seed = draw_seed(context.options)
         files: list[Path] = []
         tables = []
         for name, key, title in (
@@ -129,7 +135,7 @@ class ReachSuite:
         )
         files += [md, csv_path]
         notes = (
-            f"Tasks drawn from seed {SUITE_SEED} (mantagrid.experiments.reach_suite.tasks); "
+            f"Tasks drawn from seed {seed} (mantagrid.experiments.reach_suite.tasks); "
             f"a task is reached within 0.03 m and under 5 cm/s for 1 s, within "
             f"{TIMEOUT_BASE_S:g} s + {TIMEOUT_PER_HOP_S:g} s per hop."
         )
