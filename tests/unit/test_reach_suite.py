@@ -88,3 +88,13 @@ def test_the_figures_of_known_rows() -> None:
     per = {r["object"]: r for r in by(rows, "object")}
     assert per["puck"]["success_rate"] == 0.0 and per["puck"]["median_time_s"] is None
     assert per["sphere"]["failures"] == "—"
+
+
+def test_a_draw_seed_draws_other_tasks_and_says_so_in_the_command() -> None:
+    own = EXPERIMENT.trials(ExperimentOptions(repeats=5))
+    held_out_options = ExperimentOptions(repeats=5, draw_seed=7)
+    held_out = EXPERIMENT.trials(held_out_options)
+    assert [t.params["target"] for t in own] != [t.params["target"] for t in held_out]
+    assert held_out == EXPERIMENT.trials(held_out_options)  # the same seed: the same tasks
+    assert EXPERIMENT.command(held_out_options).endswith("--draw-seed 7")
+    assert "--draw-seed" not in EXPERIMENT.command(ExperimentOptions(repeats=5))
