@@ -89,12 +89,14 @@ def test_task_file_names_repeated_objects(tmp_path: Path) -> None:
                 {"object": "sphere", "start": [-0.5, 0.5], "target": [0.5, 0.5]},
                 {"object": "sphere", "start": [0.5, -0.5], "target": [-0.5, -0.5]},
                 {"object": "cube", "start": [0.0, 0.0], "parked": True},
+                {"object": "dice", "start": [0.5, 0.0], "target": [-0.5, 0.0], "timeout_s": 120},
             ]
         )
     )
     tasks = load_tasks(path, LAYOUT)
-    assert [t.name for t in tasks] == ["sphere", "sphere-2", "cube"]
+    assert [t.name for t in tasks] == ["sphere", "sphere-2", "cube", "dice"]
     assert tasks[2].parked and tasks[2].target == tasks[2].start
+    assert tasks[3].timeout_s == 120.0 and tasks[0].timeout_s is None
 
 
 @pytest.mark.parametrize(
@@ -108,6 +110,10 @@ def test_task_file_names_repeated_objects(tmp_path: Path) -> None:
         ),
         ([{"object": "sphere", "start": [5, 0], "target": [0, 0]}], "outside the 3x3"),
         ([{"object": "sphere", "start": [0, 0], "target": [0, 0], "colour": 1}], "unknown key"),
+        (
+            [{"object": "sphere", "start": [0, 0], "target": [0, 0], "timeout_s": 0}],
+            r"entry 0 \('sphere'\): timeout_s",
+        ),
         (
             [{"object": "cube", "start": [0, 0], "target": [0.5, 0.5], "parked": True}],
             "parked object starts in M4 but its target is in M2",  # run used to ignore it
@@ -250,3 +256,18 @@ def test_waiting_for_the_others_counts_towards_a_timeout_only_when_asked() -> No
     assert outcomes[True]["a"].time_s == pytest.approx(12.1, abs=0.05)
     assert outcomes[False]["b"].success
     assert outcomes[False]["a"].time_s > 12.5  # its waits did not count
+
+
+def test_an_object_s_own_timeout_ends_it_and_not_the_others() -> None:
+    sphere = get_object("sphere")
+    short = ObjectTask(
+        with_name(sphere, "short"), LAYOUT.module_center(0), LAYOUT.module_center(2), timeout_s=2.0
+    )
+    other = ObjectTask(with_name(sphere, "other"), LAYOUT.module_center(6), LAYOUT.module_center(8))
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        result = run_parallel(platform, [short, other], ReachConfig(timeout_s=60.0))
+    assert result.results["short"].outcome == "timeout"
+    assert result.results["short"].time_s == pytest.approx(2.1, abs=0.05)
+    assert result.results["other"].success
+    with pytest.raises(ConfigError, match="timeout"):
+        ObjectTask(sphere, (0.0, 0.0), (0.5, 0.0), timeout_s=0.0)

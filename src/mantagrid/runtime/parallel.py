@@ -51,6 +51,15 @@ class ObjectTask:
     start: tuple[float, float]
     target: tuple[float, float]
     parked: bool = False
+    timeout_s: float | None = None
+    """This object's own time limit (a long route needs more than a short one); None: the
+    run config's ``timeout_s``."""
+
+    def __post_init__(self) -> None:
+        if self.timeout_s is not None and not (
+            math.isfinite(self.timeout_s) and self.timeout_s > 0.0
+        ):
+            raise ConfigError(f"{self.name}: timeout {self.timeout_s!r} s must be positive")
 
     @property
     def name(self) -> str:
@@ -159,14 +168,26 @@ class FollowerProgram(ReachProgram):
             raise _Finished("replans_exhausted")
 
 
+def _task_config(config: ReachConfig, task: ObjectTask) -> ReachConfig:
+    """The run's config with the object's own timeout, where it has one."""
+    if task.timeout_s is None:
+        return config
+    return config.model_copy(update={"timeout_s": task.timeout_s})
+
+
 def _episode_budget_s(config: ReachConfig, supervisor: ParallelSupervisor) -> float:
     """The simulated time after which a multi-object run stops whatever is left (a safety
-    net: every object has its own timeout): four timeouts, or, where waiting does not count
-    towards an object's timeout, one more per step of the plan (each can be a wait)."""
+    net: every object has its own timeout): four of the longest timeouts, or, where waiting
+    does not count towards an object's timeout, one more per step of the plan (each can be
+    a wait)."""
+    longest = max(
+        (_task_config(config, t).timeout_s for t in supervisor.by_name.values()),
+        default=config.timeout_s,
+    )
     if config.timeout_counts_waiting:
-        return config.timeout_s * 4 + 60.0
+        return longest * 4 + 60.0
     makespan = supervisor.plans[0].makespan if supervisor.plans else 0
-    return config.timeout_s * (4 + makespan) + 60.0
+    return longest * (4 + makespan) + 60.0
 
 
 @dataclass
@@ -383,7 +404,7 @@ class ParallelSupervisor:
                 ReachTask(task.obj, observation.objects[task.name].xy, task.target),
                 the_plan.paths[pt.name],
                 self.clock,
-                self.config,
+                _task_config(self.config, task),
                 period_s=self.platform.control_period_s,
                 stroke_m=(self.platform.limits.lower_m, self.platform.limits.upper_m),
                 seed=self.seed * 7919 + len(self.plans) * 101 + self.names.index(pt.name),

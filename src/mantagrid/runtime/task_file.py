@@ -12,7 +12,9 @@ A JSON list, one entry per object::
   own name, and repeated objects are numbered ``-2``, ``-3`` ...; names must be unique;
 - ``start``, ``target``: ``[x, y]`` in metres, inside the workspace;
 - ``parked`` (optional, default false): the object stays where it is and blocks its module;
-  it may leave out ``target``, and a target other than its start is refused.
+  it may leave out ``target``, and a target other than its start is refused;
+- ``timeout_s`` (optional): this object's own time limit in seconds (a long route needs
+  more than a short one); by default the run config's.
 
 Every error names the entry (its index and name) and the key.
 """
@@ -45,6 +47,7 @@ class TaskEntry(ConfigModel):
     start: Point
     target: Point | None = None
     parked: bool = False
+    timeout_s: float | None = Field(None, gt=0.0, description="default: the run config's")
 
     @field_validator("start", "target", mode="before")
     @classmethod
@@ -101,7 +104,7 @@ def _task(entry: TaskEntry, spec: ObjectSpec, layout: Layout, where: str) -> Obj
             f"{where}: parked object starts at ({x:g}, {y:g}) but its target is "
             f"({tx:g}, {ty:g}); a parked object does not move (leave out target)"
         )
-    return ObjectTask(spec, entry.start, target, entry.parked)
+    return ObjectTask(spec, entry.start, target, entry.parked, entry.timeout_s)
 
 
 def parse_tasks(data: Any, layout: Layout, source: str = "tasks") -> list[ObjectTask]:
