@@ -23,7 +23,9 @@ Phases (each logged as an event):
      source's own actuators level. Light or irregular objects do not overshoot.
 
 3. ``position``: PID on the target module until the object is within ``threshold_m`` of the
-   target and slower than ``settle_speed_mps`` for ``settle_time_s``.
+   target and slower than ``settle_speed_mps`` for ``settle_time_s``; then, with
+   ``config.refine.aim_m``, ``refine`` towards that aim for a bounded time
+   (:mod:`mantagrid.runtime.settling`).
 
 Failures are outcomes, not exceptions: ``lost`` (off the platform), ``stale_tracking``
 (no valid pose for ``stale_wait_s`` while the surface is held level), ``timeout``,
@@ -65,6 +67,7 @@ from mantagrid.runtime.reach_config import (
     ReachResult,
     ReachTask,
 )
+from mantagrid.runtime.settling import SettlingPhases
 
 
 class _Reroute(Exception):
@@ -90,7 +93,7 @@ def _blended(
     return {a: h + weight * (end.get(a, 0.0) - h) for a, h in start.items()}
 
 
-class ReachProgram:
+class ReachProgram(SettlingPhases):
     """The step-by-step program of one reach task (see the module docstring)."""
 
     def __init__(
@@ -104,8 +107,12 @@ class ReachProgram:
         router: ModuleRouter | None = None,
         seed: int = 0,
         dead: DeadActuators | None = None,
+        spent_s: float = 0.0,
     ) -> None:
         self.layout = layout
+        self.spent_s = spent_s
+        """Time the task used before this program (under earlier plans of a multi-object
+        run), counted towards its timeout as this program's own is."""
         self.task = task
         self.config = config or ReachConfig()
         self.period_s = period_s
@@ -235,17 +242,17 @@ class ReachProgram:
             module = self.layout.module_at(x, y)
             if module is not None and (not self.visited or self.visited[-1] != module):
                 self.visited.append(module)
-        if self._active_s() > self.config.timeout_s:
+        if self.active_time_s() > self.config.timeout_s:
             self._event("failed", f"timeout after {self.config.timeout_s:g} s", outcome="timeout")
             raise _Finished("timeout")
         if reroute and self._routing:
             raise _Reroute()
 
-    def _active_s(self) -> float:
+    def active_time_s(self) -> float:
         """The task's time so far that counts towards its timeout."""
         if self._obs is None or self._t0 is None:
-            return 0.0
-        active = self._obs.time_s - self._t0
+            return self.spent_s
+        active = self.spent_s + self._obs.time_s - self._t0
         if not self.config.timeout_counts_waiting:
             active -= self.waited_s
         return active
@@ -496,76 +503,6 @@ class ReachProgram:
             outcome="retries_exhausted",
         )
         raise _Finished("retries_exhausted")
-
-    def _error_m(self, ahead_s: float = 0.0) -> float:
-        """How far the object is from its target, or (``ahead_s``) will be at its velocity."""
-        x, y = self._xy()
-        if ahead_s > 0.0:
-            vx, vy = self._velocity()
-            x, y = x + vx * ahead_s, y + vy * ahead_s
-        return math.hypot(x - self.task.target[0], y - self.task.target[1])
-
-    def _settled_at_target(self, radius_m: float | None = None) -> bool:
-        radius = self.config.success.threshold_m if radius_m is None else radius_m
-        return self._error_m() < radius and self._speed() < self.config.success.settle_speed_mps
-
-    def _final_positioning(self) -> Generator[ActuatorRequest, Observation, bool]:
-        """Position control on the target module until settled (then, with
-        ``config.refine.aim_m``, :meth:`_refine`); False if the object left the module."""
-        self._event("phase", f"position control in M{self.target_module}", phase="position")
-        self._controller(self.target_module).reset()
-        if not (yield from self._position_until_settled()):
-            return False
-        if self.config.refine.aim_m is None:
-            return True
-        inside = yield from self._refine(self.config.refine.aim_m)
-        if inside is None:
-            return False
-        return inside or (yield from self._position_until_settled())
-
-    def _position_until_settled(
-        self, radius_m: float | None = None
-    ) -> Generator[ActuatorRequest, Observation, bool]:
-        """Position control until the object has been within ``radius_m`` (default the
-        success radius) and slow for ``settle_time_s``; False if it left the module."""
-        settled_for = 0.0
-        while settled_for < self.config.success.settle_time_s:
-            if self._module_now() != self.target_module:
-                return False
-            yield from self._position(self.target_module, self.task.target, "position")
-            settled_for = settled_for + self.period_s if self._settled_at_target(radius_m) else 0.0
-        return True
-
-    def _refine(self, aim_m: float) -> Generator[ActuatorRequest, Observation, bool | None]:
-        """Go on positioning a settled object towards ``aim_m``: until it has settled within
-        it, for at most ``refine.max_time_s``, never past the timeout, and no longer once it
-        is (or at its velocity will be by the next step) ``refine.slack_m`` further from its
-        target than it settled. True: it ended within the success radius; False: outside it
-        (it must settle again); None: it left the module."""
-        refine, success = self.config.refine, self.config.success
-        settled_error = self._error_m()
-        self._event(
-            "phase",
-            f"{self.name} settled {settled_error:.3f} m from its target; refining towards "
-            f"{aim_m:g} m",
-            phase="refine",
-        )
-        limit = min(settled_error + refine.slack_m, success.threshold_m)
-        refined_for = aimed_for = 0.0
-        while (
-            refined_for < refine.max_time_s
-            and self._active_s() + self.period_s <= self.config.timeout_s
-        ):
-            if self._module_now() != self.target_module:
-                return None
-            yield from self._position(self.target_module, self.task.target, "refine")
-            refined_for += self.period_s
-            aimed_for = aimed_for + self.period_s if self._settled_at_target(aim_m) else 0.0
-            if aimed_for >= success.settle_time_s:
-                return True
-            if max(self._error_m(), self._error_m(self.period_s)) > limit:
-                break
-        return self._error_m() < success.threshold_m
 
     def _dead_end(self, message: str) -> _Finished:
         self._event("failed", message, outcome="actuator_dead", actuators=list(self.dead.ids))
