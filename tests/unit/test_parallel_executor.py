@@ -271,3 +271,34 @@ def test_an_object_s_own_timeout_ends_it_and_not_the_others() -> None:
     assert result.results["other"].success
     with pytest.raises(ConfigError, match="timeout"):
         ObjectTask(sphere, (0.0, 0.0), (0.5, 0.0), timeout_s=0.0)
+
+
+class _Deviated:
+    """A finished follower that ended where its plan did not say."""
+
+    deviated = True
+    transfers, retries, visited = 1, 0, [0, 1]
+
+    def active_time_s(self) -> float:
+        return 5.0
+
+
+def test_each_object_may_cause_at_most_max_replans_replans() -> None:
+    from mantagrid.runtime.parallel import ParallelSupervisor
+    from mantagrid.runtime.reach_config import ReachResult
+
+    tasks = _two_spheres()
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        supervisor = ParallelSupervisor(platform, tasks, ReachConfig(), "same-module", 0, 1)
+    result = ReachResult(
+        "a", False, "replans_exhausted", 0.2, (0.0, 0.0), 3.0, [1], 1, 0, 0, (0.0, 0.0), (0.5, 0.5)
+    )
+    supervisor.programs = {"a": _Deviated()}  # type: ignore[dict-item]
+    supervisor.finished("a", result)
+    assert supervisor.replan_wanted and "a" not in supervisor.results  # replanned
+    assert supervisor.carried["a"][3] == 5.0  # its time so far goes with it
+    supervisor.programs = {"a": _Deviated()}  # type: ignore[dict-item]
+    supervisor.finished("a", result)  # a second deviation: over its budget of one
+    assert supervisor.results["a"].outcome == "replans_exhausted"
+    assert supervisor.results["a"].transfers == 2  # its own and the first program's
+    assert "b" not in supervisor.results and supervisor.deviations == {"a": 2}

@@ -146,3 +146,17 @@ def test_refining_for_no_time_ends_where_the_object_settled() -> None:
     refined, phases = _single_module_reach(refine={"aim_m": 0.01, "max_time_s": 0.0})
     assert "refine" in phases
     assert refined.final_error_m == pytest.approx(plain.final_error_m, abs=0.005)
+
+
+def test_time_spent_before_the_program_counts_towards_its_timeout() -> None:
+    from mantagrid.platform.base import PlacedObject, Scene
+    from mantagrid.runtime.reach import continue_reach
+
+    task = ReachTask(get_object("sphere"), LAYOUT.module_center(0), (0.3, -0.2))
+    config = ReachConfig(mode="timed", timeout_s=10.0)
+    with MockPlatform(LAYOUT, DRAGGY) as platform:
+        observation = platform.reset(Scene((PlacedObject(task.obj, *task.start),)))
+        program = ReachProgram(LAYOUT, task, config, spent_s=9.0)
+        result, _ = continue_reach(platform, program, observation)
+    assert result.outcome == "timeout"
+    assert result.time_s == pytest.approx(1.1, abs=0.11)  # its own 1 s of the 10

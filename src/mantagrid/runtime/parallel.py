@@ -18,7 +18,9 @@ sends the observation back to every program.
 Failures: an object that is lost or exhausts its retries is reported and the others are
 replanned around it (still on the platform, it becomes a parked obstacle); an object that a
 pass sends to an unexpected module triggers a replan from where everything is. Replans happen
-at a barrier, at most ``max_replans`` times.
+at a barrier. Each object may be the cause of at most ``max_replans`` of them (it is given up,
+``replans_exhausted``, when it deviates once more), so the budget grows with the objects; the
+time an object used under earlier plans counts towards its timeout.
 """
 
 from __future__ import annotations
@@ -217,7 +219,9 @@ class MultiResult:
         return [r.to_dict() for r in (*self.results.values(), *self.parked.values())]
 
 
-Carried = tuple[int, int, list[int]]
+Carried = tuple[int, int, list[int], float]
+"""What an object's earlier programs did: transfers, retries, modules visited, and the time
+that counts towards its timeout."""
 """Transfers, retries and modules visited by an object's earlier (replaced) programs."""
 
 
@@ -251,21 +255,30 @@ class ParallelSupervisor:
         self.clock = StepClock()
         self.replans = 0
         self.replan_wanted = False
+        self.deviations: dict[str, int] = {}
+        """How many replans each object caused by ending where its plan did not say."""
 
     # ------------------------------------------------------------------ bookkeeping
     def _carry(self, name: str, program: FollowerProgram) -> None:
-        base = self.carried.get(name, (0, 0, []))
         self.carried[name] = (
-            base[0] + program.transfers,
-            base[1] + program.retries,
-            base[2] + program.visited,
+            program.transfers + self._carried(name)[0],
+            program.retries + self._carried(name)[1],
+            self._carried(name)[2] + program.visited,
+            program.active_time_s(),  # the earlier programs' time is in it already
         )
+
+    def _carried(self, name: str) -> Carried:
+        return self.carried.get(name, (0, 0, [], 0.0))
 
     def finished(self, name: str, result: Any) -> None:
         program = self.programs.pop(name)
         if program.deviated:
             self.replan_wanted = True
-            self._carry(name, program)
+            self.deviations[name] = self.deviations.get(name, 0) + 1
+            if self.deviations[name] > self.max_replans:  # its own budget is spent
+                self.results[name] = _merge(result, self.carried.get(name))
+            else:
+                self._carry(name, program)
         else:
             self.results[name] = _merge(result, self.carried.get(name))
             if not result.success:
@@ -278,7 +291,7 @@ class ParallelSupervisor:
         starts, or, if an object failed or deviated, everything is replanned."""
         if not running or any(p.done_step < self.clock.step for p in self.programs.values()):
             return None
-        if self.replan_wanted and self.replans < self.max_replans:
+        if self.replan_wanted and self.replans < self.max_replans * len(self.names):
             self.replans += 1
             self.replan_wanted = False
             for name, program in self.programs.items():
@@ -409,6 +422,7 @@ class ParallelSupervisor:
                 stroke_m=(self.platform.limits.lower_m, self.platform.limits.upper_m),
                 seed=self.seed * 7919 + len(self.plans) * 101 + self.names.index(pt.name),
                 dead=self.platform.dead_actuators,
+                spent_s=self._carried(pt.name)[3],
             )
         return dict(self.programs)
 
@@ -514,7 +528,7 @@ def colocated(entries: Sequence[tuple[str, int | None, bool]]) -> dict[str, str]
 def _merge(result: ReachResult, carried: Carried | None) -> ReachResult:
     if carried is None:
         return result
-    transfers, retries, visited = carried
+    transfers, retries, visited, _ = carried
     result.transfers += transfers
     result.retries += retries
     merged = list(visited)
@@ -558,7 +572,7 @@ def _unfinished(
 ) -> ReachResult:
     pose = observation.objects[name]
     x, y = pose.xy
-    transfers, retries, visited = carried.get(name, (0, 0, []))
+    transfers, retries, visited, _ = carried.get(name, (0, 0, [], 0.0))
     return ReachResult(
         object_name=name,
         success=False,
