@@ -17,9 +17,13 @@ the wall times, and the parallel run's outcomes. Usage::
 
     python benchmarks/many_objects.py [--cases 16x16:64,8x8:16,6x6:8,4x4:4] [--seed 0]
         [--backend surface|fabric] [--handover-blend S] [--timeout-excludes-waiting]
+        [--suite-timeouts]
 
 ``--handover-blend S`` runs both ways with the bumpless hand-over
 (``closed_loop.handover_blend_s``, off in the shipped tuning; ``docs/results/handover/``).
+``--suite-timeouts`` gives every object the reach suite's time limit, 40 s + 15 s per module
+hop of its shortest route (``ObjectTask.timeout_s``; both ways), instead of the config's
+90 s for every route (a 16x16 route has up to 30 hops).
 ``--timeout-excludes-waiting`` runs them with ``timeout_counts_waiting: False``: an
 object's waits for the others (the plan's step barrier, a pass sharing its actuators) do
 not count towards its timeout (a lone object never waits, so only the parallel run
@@ -32,12 +36,13 @@ import argparse
 import os
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 
+from mantagrid.experiments.reach_suite.experiment import TIMEOUT_BASE_S, TIMEOUT_PER_HOP_S
 from mantagrid.layout import Layout
 from mantagrid.objects import CATALOGUE, resolve_object, with_name
 from mantagrid.platform.registry import create_platform
@@ -92,6 +97,17 @@ def draw(case: Case, seed: int) -> list[ObjectTask]:
     return tasks
 
 
+def with_suite_timeouts(layout: Layout, tasks: list[ObjectTask]) -> list[ObjectTask]:
+    """The tasks with the reach suite's time limit each: 40 s + 15 s per module hop."""
+    out = []
+    for task in tasks:
+        start, target = layout.module_of(*task.start), layout.module_of(*task.target)
+        (r0, c0), (r1, c1) = layout.module_rc(start), layout.module_rc(target)
+        hops = abs(r1 - r0) + abs(c1 - c0)
+        out.append(replace(task, timeout_s=TIMEOUT_BASE_S + TIMEOUT_PER_HOP_S * hops))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--cases", default="16x16:64,8x8:16,6x6:8,4x4:4")
@@ -105,10 +121,17 @@ def main() -> None:
         action="store_true",
         help="an object's waits for the others do not count towards its timeout",
     )
+    parser.add_argument(
+        "--suite-timeouts",
+        action="store_true",
+        help="each object's time limit the reach suite's: 40 s + 15 s per module hop",
+    )
     args = parser.parse_args()
     blend = "" if args.handover_blend is None else f", hand-over blend {args.handover_blend:g} s"
     if args.timeout_excludes_waiting:
         blend += ", waits not counted towards the timeout"
+    if args.suite_timeouts:
+        blend += ", time limits 40 s + 15 s per hop"
     print(
         f"backend {args.backend}, seed {args.seed}{blend}; delivered = within {THRESHOLD_M} m "
         "at the end; speed-up = one after another / parallel, in simulated time"
@@ -120,6 +143,8 @@ def main() -> None:
     for case in parse_cases(args.cases):
         layout = Layout.from_grid(case.grid)
         tasks = draw(case, args.seed)
+        if args.suite_timeouts:
+            tasks = with_suite_timeouts(layout, tasks)
         with create_platform(args.backend, layout) as platform:
             extra: dict[str, object] = (
                 {}
@@ -139,8 +164,11 @@ def main() -> None:
             serial_s, serial_ok = 0.0, 0
             t0 = time.perf_counter()
             for task in tasks:
+                own = config
+                if task.timeout_s is not None:
+                    own = config.model_copy(update={"timeout_s": task.timeout_s})
                 alone = run_reach(
-                    platform, ReachTask(task.obj, task.start, task.target), config, seed=args.seed
+                    platform, ReachTask(task.obj, task.start, task.target), own, seed=args.seed
                 )
                 serial_s += alone.time_s
                 serial_ok += alone.success
