@@ -52,9 +52,10 @@ class RefineConfig(ConfigModel):
     tighter aim for a bounded time: the success radius decides success, this the final
     error. The task ends as soon as the object is slower than ``settle_speed_mps`` within
     ``aim_m`` for ``settle_time_s``, once ``max_time_s`` have passed (never past the
-    task's timeout: a settled object is never turned into a timeout), or once the object is
-    about to drift ``slack_m`` further from its target than it settled, or to within
-    ``slack_m`` of the success radius."""
+    task's timeout: a settled object is never turned into a timeout), or once the object is,
+    or at its velocity will be by the next step, ``slack_m`` further from its target than
+    it settled or outside the success radius. An object that nevertheless ends outside the
+    radius must settle again (``runtime.settling``)."""
 
     aim_m: float | None = Field(
         None, gt=0.0, le=1.0, description="the tighter radius; None: end at success"
@@ -63,8 +64,8 @@ class RefineConfig(ConfigModel):
     slack_m: float = Field(
         0.005,
         ge=0.0,
-        description="refining stops once the object would be this much further from the "
-        "target than it settled, or within this of the success radius",
+        description="refining stops once the object is (or by the next step would be) this "
+        "much further from the target than it settled, or outside the success radius",
     )
 
 
