@@ -8,7 +8,11 @@ threshold) from every such point is one no plane tilt puts the well under. It pr
 folder, how many targets are so, and how many of the failed tasks. Usage::
 
     python scripts/surface_workspace.py docs/results/reach-suite-surface [more folders]
-        [--surface-params FILE] [--margin 0.03] [--steps 41]
+        [--surface-params FILE] [--margin 0.03] [--steps 41] [--twists 0,0.05,0.1,0.15]
+
+``--twists``: every plane also with each of these twists (the corners of one diagonal down,
+the other's up; the position controller's ``twist_curve``): the workspace of the plane and
+the twist together (default: the plane alone).
 """
 
 from __future__ import annotations
@@ -28,11 +32,13 @@ def main() -> int:
     parser.add_argument("--surface-params", type=Path, default=None)
     parser.add_argument("--margin", type=float, default=0.03)
     parser.add_argument("--steps", type=int, default=41)
+    parser.add_argument("--twists", default="0", help="twists in metres, comma-separated")
     args = parser.parse_args()
     params = load_params(args.surface_params) if args.surface_params else default_params()
-    bottoms = reachable_well_bottoms(params, steps=args.steps)
+    twists = tuple(float(t) for t in args.twists.split(","))
+    bottoms = reachable_well_bottoms(params, steps=args.steps, twists_m=twists)
     print(
-        f"well bottoms over {args.steps}x{args.steps} tilts: up to "
+        f"well bottoms over {args.steps}x{args.steps} tilts, twists {args.twists} m: up to "
         f"{bottoms[:, 0].max():.3f} m along an axis, "
         f"{(bottoms[:, 0] + bottoms[:, 1]).max() / 2:.3f} m on each axis along a diagonal"
     )

@@ -130,3 +130,18 @@ def test_bad_twists_are_refused() -> None:
         diagonal_well_bottom(default_params(), 0.2, -0.01)
     with pytest.raises(ConfigError, match="twists"):
         twist_curve(default_params(), 0.2, (0.1, 0.05))
+
+
+def test_the_twist_extends_the_static_workspace_towards_the_corners() -> None:
+    from mantagrid.surface.well import distance_to_workspace, reachable_well_bottoms
+
+    plane = reachable_well_bottoms(default_params(), steps=9)
+    twisted = reachable_well_bottoms(default_params(), steps=9, twists_m=(0.0, 0.1, 0.15))
+    assert len(twisted) == 5 * len(plane)  # each plane with no twist and two of either sign
+    corner = (0.17, -0.17)
+    assert distance_to_workspace(plane, corner) > 0.03  # no plane gets the well there
+    assert distance_to_workspace(twisted, corner) < distance_to_workspace(plane, corner) - 0.02
+    # the planes are among the twisted shapes: nothing the plane reaches is lost
+    assert distance_to_workspace(twisted, (0.1, 0.0)) <= distance_to_workspace(plane, (0.1, 0.0))
+    with pytest.raises(ConfigError, match="twists"):
+        reachable_well_bottoms(default_params(), steps=3, twists_m=(-0.1,))

@@ -115,29 +115,39 @@ def twist_curve(
 
 
 def reachable_well_bottoms(
-    params: SurfaceParams, pitch_m: float = 0.5, stroke_m: float = 0.2, steps: int = 41
+    params: SurfaceParams,
+    pitch_m: float = 0.5,
+    stroke_m: float = 0.2,
+    steps: int = 41,
+    twists_m: tuple[float, ...] = (0.0,),
 ) -> np.ndarray:
     """The lowest points (module frame, ``(k, 2)`` metres) of a module's surface over a grid
     of ``steps`` × ``steps`` plane tilts within the stroke: the corners at
     ``slope_x x_i + slope_y y_i`` clipped to ``±stroke``, both slopes up to the largest a
     stroke allows (``2 stroke / pitch``). Where a target lies far from all of them, no plane
-    tilt puts the well under it (the draped sheet's static workspace)."""
+    tilt puts the well under it (the draped sheet's static workspace). ``twists_m``: each
+    plane also with each of these twists, of either sign, added (:func:`twist_signs`) before
+    the clip: the workspace of the position controller's twist."""
     if steps < 2:
         raise ConfigError(f"steps {steps!r} must be at least 2")
+    if not twists_m or any(not (math.isfinite(t) and t >= 0.0) for t in twists_m):
+        raise ConfigError(f"twists {twists_m!r} must be finite and at least 0")
     layout = Layout(1, 1, pitch_m=pitch_m)
     shape = SurfaceShape(layout, params)
     corners = layout.actuator_positions
     limit = 2.0 * stroke_m / pitch_m
     xs = np.linspace(-0.5 * pitch_m, 0.5 * pitch_m, 101)
+    signs = twist_signs(corners)
+    twists = sorted({s * t for t in twists_m for s in (1.0, -1.0)})
     bottoms = []
     for slope_x in np.linspace(-limit, limit, steps):
         for slope_y in np.linspace(-limit, limit, steps):
-            heights = np.clip(
-                slope_x * corners[:, 0] + slope_y * corners[:, 1], -stroke_m, stroke_m
-            )
-            z = np.asarray(shape.sample(xs, xs, heights))
-            row, col = np.unravel_index(int(np.nanargmin(z)), z.shape)
-            bottoms.append((xs[col], xs[row]))
+            plane = slope_x * corners[:, 0] + slope_y * corners[:, 1]
+            for twist in twists:
+                heights = np.clip(plane - twist * signs, -stroke_m, stroke_m)
+                z = np.asarray(shape.sample(xs, xs, heights))
+                row, col = np.unravel_index(int(np.nanargmin(z)), z.shape)
+                bottoms.append((xs[col], xs[row]))
     return np.array(bottoms)
 
 
