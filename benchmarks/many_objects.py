@@ -164,11 +164,11 @@ def main() -> None:
             serial_s, serial_ok = 0.0, 0
             t0 = time.perf_counter()
             for task in tasks:
-                own = config
-                if task.timeout_s is not None:
-                    own = config.model_copy(update={"timeout_s": task.timeout_s})
                 alone = run_reach(
-                    platform, ReachTask(task.obj, task.start, task.target), own, seed=args.seed
+                    platform,
+                    ReachTask(task.obj, task.start, task.target),
+                    task.reach_config(config),
+                    seed=args.seed,
                 )
                 serial_s += alone.time_s
                 serial_ok += alone.success

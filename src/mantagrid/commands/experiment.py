@@ -29,6 +29,27 @@ if TYPE_CHECKING:
     from mantagrid.experiments.protocol import Experiment
 
 
+JobsOption = Annotated[
+    int,
+    typer.Option("--jobs", help="trials run in parallel (under --executor ray: tasks in flight)"),
+]
+BackendOption = Annotated[
+    str,
+    typer.Option(
+        "--backend",
+        help="fabric (the MuJoCo fabric, default) or surface (the fast reduced-order "
+        "surface); rows of other backends are kept apart by their key",
+    ),
+]
+DrawSeedOption = Annotated[
+    int | None,
+    typer.Option(
+        "--draw-seed",
+        help="reach-suite: draw the tasks from this seed instead of the suite's own",
+    ),
+]
+
+
 def register(app: typer.Typer) -> None:
     @app.command()
     def experiment(
@@ -43,35 +64,17 @@ def register(app: typer.Typer) -> None:
         out: Annotated[
             Path | None, typer.Option("--out", help="output folder (default runs/experiments/NAME)")
         ] = None,
-        jobs: Annotated[
-            int,
-            typer.Option(
-                "--jobs", help="trials run in parallel (under --executor ray: tasks in flight)"
-            ),
-        ] = 1,
+        jobs: JobsOption = 1,
         executor: ExecutorOption = "local",
         address: AddressOption = None,
-        backend: Annotated[
-            str,
-            typer.Option(
-                "--backend",
-                help="fabric (the MuJoCo fabric, default) or surface (the fast reduced-order "
-                "surface); rows of other backends are kept apart by their key",
-            ),
-        ] = "fabric",
+        backend: BackendOption = "fabric",
         fabric: SheetOption = DEFAULT_FABRIC,
         fabric_config: FabricConfigOption = None,
         repeats: Annotated[
             int | None, typer.Option("--repeats", help="at most this many seeds per trial")
         ] = None,
         sheet_tuning: SheetTuningOption = False,
-        draw_seed: Annotated[
-            int | None,
-            typer.Option(
-                "--draw-seed",
-                help="reach-suite: draw the tasks from this seed instead of the suite's own",
-            ),
-        ] = None,
+        draw_seed: DrawSeedOption = None,
         no_progress: Annotated[bool, typer.Option("--no-progress")] = False,
         trial: Annotated[
             str | None,

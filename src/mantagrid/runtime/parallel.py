@@ -63,6 +63,12 @@ class ObjectTask:
         ):
             raise ConfigError(f"{self.name}: timeout {self.timeout_s!r} s must be positive")
 
+    def reach_config(self, config: ReachConfig) -> ReachConfig:
+        """The run's ``config`` with this object's own timeout, where it has one."""
+        if self.timeout_s is None:
+            return config
+        return config.model_copy(update={"timeout_s": self.timeout_s})
+
     @property
     def name(self) -> str:
         return self.obj.name
@@ -170,20 +176,13 @@ class FollowerProgram(ReachProgram):
             raise _Finished("replans_exhausted")
 
 
-def _task_config(config: ReachConfig, task: ObjectTask) -> ReachConfig:
-    """The run's config with the object's own timeout, where it has one."""
-    if task.timeout_s is None:
-        return config
-    return config.model_copy(update={"timeout_s": task.timeout_s})
-
-
 def _episode_budget_s(config: ReachConfig, supervisor: ParallelSupervisor) -> float:
     """The simulated time after which a multi-object run stops whatever is left (a safety
     net: every object has its own timeout): four of the longest timeouts, or, where waiting
     does not count towards an object's timeout, one more per step of the plan (each can be
     a wait)."""
     longest = max(
-        (_task_config(config, t).timeout_s for t in supervisor.by_name.values()),
+        (config.timeout_s if t.timeout_s is None else t.timeout_s for t in supervisor.tasks),
         default=config.timeout_s,
     )
     if config.timeout_counts_waiting:
@@ -220,9 +219,8 @@ class MultiResult:
 
 
 Carried = tuple[int, int, list[int], float]
-"""What an object's earlier programs did: transfers, retries, modules visited, and the time
-that counts towards its timeout."""
-"""Transfers, retries and modules visited by an object's earlier (replaced) programs."""
+"""What an object's earlier (replaced) programs did: transfers, retries, modules visited,
+and the time that counts towards its timeout."""
 
 
 class ParallelSupervisor:
@@ -260,10 +258,11 @@ class ParallelSupervisor:
 
     # ------------------------------------------------------------------ bookkeeping
     def _carry(self, name: str, program: FollowerProgram) -> None:
+        transfers, retries, visited, _ = self._carried(name)
         self.carried[name] = (
-            program.transfers + self._carried(name)[0],
-            program.retries + self._carried(name)[1],
-            self._carried(name)[2] + program.visited,
+            transfers + program.transfers,
+            retries + program.retries,
+            visited + program.visited,
             program.active_time_s(),  # the earlier programs' time is in it already
         )
 
@@ -417,7 +416,7 @@ class ParallelSupervisor:
                 ReachTask(task.obj, observation.objects[task.name].xy, task.target),
                 the_plan.paths[pt.name],
                 self.clock,
-                _task_config(self.config, task),
+                task.reach_config(self.config),
                 period_s=self.platform.control_period_s,
                 stroke_m=(self.platform.limits.lower_m, self.platform.limits.upper_m),
                 seed=self.seed * 7919 + len(self.plans) * 101 + self.names.index(pt.name),
