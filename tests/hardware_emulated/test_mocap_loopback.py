@@ -18,19 +18,18 @@ import pytest
 
 from mantagrid.errors import HardwareConfigError, MocapError, NatNetLinkError
 from mantagrid.mocap.natnet.client import NatNetClient, NatNetClientConfig
+from mantagrid.mocap.natnet.pose_sources import (
+    CircleTrajectory,
+    PoseSource,
+    PushedPoses,
+    yaw_quaternion_y_up,
+)
 from mantagrid.mocap.natnet.protocol import (
     RequestFrameOfData,
     RigidBodyPose,
     Version,
 )
-from mantagrid.mocap.natnet.server import (
-    CircleTrajectory,
-    NatNetServer,
-    NatNetServerConfig,
-    PoseSource,
-    PushedPoses,
-    yaw_quaternion_y_up,
-)
+from mantagrid.mocap.natnet.server import NatNetServer, NatNetServerConfig
 from mantagrid.mocap.tracker import (
     Y_UP_TO_Z_UP,
     MocapCalibration,

@@ -215,7 +215,8 @@ def test_the_packet_header_is_what_the_decoder_reads() -> None:
 
 @pytest.mark.timeout(60)
 def test_a_second_serve_on_the_same_ports_fails_with_one_line() -> None:
-    from mantagrid.mocap.natnet.server import NatNetServer, NatNetServerConfig, StaticPoses
+    from mantagrid.mocap.natnet.pose_sources import StaticPoses
+    from mantagrid.mocap.natnet.server import NatNetServer, NatNetServerConfig
 
     base = free_port_pair()
     first = NatNetServer(StaticPoses(()), NatNetServerConfig(command_port=base, data_port=base + 1))

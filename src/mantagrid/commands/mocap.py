@@ -45,14 +45,9 @@ def serve(
     ] = "127.0.0.1",
 ) -> None:
     """Run the NatNet server emulator (answers like Motive, streams NAT_FRAMEOFDATA)."""
+    from mantagrid.mocap.natnet.pose_sources import CircleTrajectory, PoseSource, StaticPoses
     from mantagrid.mocap.natnet.protocol import RigidBodyPose, Version
-    from mantagrid.mocap.natnet.server import (
-        CircleTrajectory,
-        NatNetServer,
-        NatNetServerConfig,
-        PoseSource,
-        StaticPoses,
-    )
+    from mantagrid.mocap.natnet.server import NatNetServer, NatNetServerConfig
 
     text = natnet_version or "4.1"
     if text not in EMULATED_VERSION_CHOICES:

@@ -13,7 +13,7 @@ is missing is the fabric and the objects. :class:`KinematicWorld` supplies them:
   the objects respond to what the firmware did, not to what was commanded;
 - after every step it pushes the objects' true poses, turned into the mocap frame with the
   inverse of the mocap calibration, into a
-  :class:`~mantagrid.mocap.natnet.server.PushedPoses` the server streams from.
+  :class:`~mantagrid.mocap.natnet.pose_sources.PushedPoses` the server streams from.
 
 :meth:`KinematicWorld.hide` takes an object out of the stream (an occluded rigid body).
 Nothing starts at construction; :meth:`start` / :meth:`stop` (or the context manager) run
@@ -32,8 +32,8 @@ import numpy as np
 
 from mantagrid.errors import PlatformError
 from mantagrid.layout import Layout
+from mantagrid.mocap.natnet.pose_sources import PushedPoses
 from mantagrid.mocap.natnet.protocol import RigidBodyPose
-from mantagrid.mocap.natnet.server import PushedPoses
 from mantagrid.mocap.tracker import MocapCalibration
 from mantagrid.platform.base import ActuatorLimits, FloatArray, Scene
 from mantagrid.platform.mock import MockConfig, MockPlatform

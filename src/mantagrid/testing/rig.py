@@ -43,8 +43,9 @@ from mantagrid.drivers.link import SerialTransport, open_serial
 from mantagrid.drivers.protocol import parse_request
 from mantagrid.errors import HardwareError, NatNetLinkError
 from mantagrid.layout import Layout
+from mantagrid.mocap.natnet.pose_sources import PushedPoses
 from mantagrid.mocap.natnet.protocol import RigidBodyPose
-from mantagrid.mocap.natnet.server import NatNetServer, NatNetServerConfig, PushedPoses
+from mantagrid.mocap.natnet.server import NatNetServer, NatNetServerConfig
 from mantagrid.mocap.tracker import MocapCalibration
 from mantagrid.objects import get_object
 from mantagrid.platform.base import PlacedObject, Scene
